@@ -6,7 +6,7 @@
 use criterion::{criterion_group, criterion_main, Criterion};
 use irmodel::geometry::Vec2;
 use irmodel::grid::{Grid, GridSpec, ProbabilityGrid};
-use irmodel::planning::{astar, dijkstra, Connectivity};
+use irmodel::planning::{astar, dijkstra_with, Connectivity, PlanOptions};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;
@@ -71,7 +71,10 @@ fn bench(c: &mut Criterion) {
                 b.iter(|| astar(black_box(map), start, goal, conn).unwrap())
             });
             c.bench_function(&format!("dijkstra_{name}_200x160_{conn}conn"), |b| {
-                b.iter(|| dijkstra(black_box(map), start, goal, conn).unwrap())
+                b.iter(|| {
+                    dijkstra_with(black_box(map), start, goal, &PlanOptions::connected(conn))
+                        .unwrap()
+                })
             });
         }
     }

@@ -9,6 +9,7 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use irmodel::fusion::dempster::DempsterGrid;
 use irmodel::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
+use irmodel::fusion::pinfo::ALL_RULES;
 use irmodel::fusion::{EvidenceGrid, Rule, DEFAULT_CLAMP};
 
 const CELLS: usize = 100_000;
@@ -34,15 +35,9 @@ fn readings() -> Vec<(usize, f64)> {
 }
 
 fn rules() -> Vec<Rule> {
-    vec![
-        Rule::Bayes { prior: 0.5 },
-        Rule::J2,
-        Rule::J3,
-        Rule::J4,
-        Rule::J5,
-        Rule::J6,
-        Rule::Pow(1.5),
-    ]
+    let mut all = ALL_RULES.to_vec();
+    all.push(Rule::Pow(1.5));
+    all
 }
 
 fn evidence(c: &mut Criterion) {

@@ -28,10 +28,9 @@ fn quick_model() -> InverseSensorModel {
     let cfg = TrainConfig {
         max_steps: 5000,
         block: 1000,
-        progress: false,
         ..Default::default()
     };
-    let outcome = train(&ds, &arena, &cfg).unwrap();
+    let outcome = train(&ds, &arena, &cfg, &irmodel::progress::Silent).unwrap();
     let dir = std::env::temp_dir().join(format!("irmodel-bench-model-{}", std::process::id()));
     irmodel::model::training::save(&outcome, &dir).unwrap();
     let m = InverseSensorModel::load(&dir).unwrap();

@@ -23,7 +23,6 @@ fn bench(c: &mut Criterion) {
         block: steps,
         target_mse: 0.0,
         validation_fraction: 0.0,
-        progress: false,
         ..TrainConfig::default()
     };
 
@@ -31,11 +30,17 @@ fn bench(c: &mut Criterion) {
     g.sample_size(10);
     g.throughput(Throughput::Elements(steps as u64));
     g.bench_function("train 10000 batch-1 steps", |b| {
-        b.iter(|| black_box(model::train(&d, &arena, &config).unwrap().steps))
+        b.iter(|| {
+            black_box(
+                model::train(&d, &arena, &config, &irmodel::progress::Silent)
+                    .unwrap()
+                    .steps,
+            )
+        })
     });
 
     let dir = tempfile::tempdir().unwrap();
-    let o = model::train(&d, &arena, &config).unwrap();
+    let o = model::train(&d, &arena, &config, &irmodel::progress::Silent).unwrap();
     model::training::save(&o, dir.path()).unwrap();
     let m = InverseSensorModel::load(dir.path()).unwrap();
     // 613 cells: the R = 70 mm, 5 mm lattice (the default R = 60 mm has 441).

@@ -382,12 +382,8 @@ impl Arena {
 /// one is perimeter (P), other occupied cells are inside (I), the rest free (B).
 /// Cells beyond the grid's edge count as occupied.
 pub fn classify(spec: GridSpec, occupied: &[bool]) -> Grid<CellClass> {
-    let free_at = |c: isize, r: isize| {
-        c >= 0
-            && r >= 0
-            && (c as usize) < spec.width
-            && (r as usize) < spec.height
-            && !occupied[spec.index(c as usize, r as usize)]
+    let free_at = |c: usize, r: usize, dc: isize, dr: isize| {
+        spec.offset(c, r, dc, dr).is_some_and(|j| !occupied[j])
     };
     let data = (0..spec.len())
         .map(|i| {
@@ -395,8 +391,10 @@ pub fn classify(spec: GridSpec, occupied: &[bool]) -> Grid<CellClass> {
                 return CellClass::Free;
             }
             let (c, r) = spec.col_row(i);
-            let (c, r) = (c as isize, r as isize);
-            if free_at(c + 1, r) || free_at(c - 1, r) || free_at(c, r + 1) || free_at(c, r - 1) {
+            if [(1, 0), (-1, 0), (0, 1), (0, -1)]
+                .iter()
+                .any(|&(dc, dr)| free_at(c, r, dc, dr))
+            {
                 CellClass::Perimeter
             } else {
                 CellClass::Inside

@@ -14,12 +14,16 @@ use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use crate::io;
 use crate::khepera::ir::IrSensors;
-use crate::khepera::sim::rng_for;
 use crate::khepera::{IrReading, Pose, RobotParams, BODY_RADIUS, IR_MAX, N_SENSORS};
+use crate::rng::{rng_for, stream};
 use rand::seq::SliceRandom;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
+
+/// File names inside a dataset folder.
+pub const MANIFEST_FILE: &str = "manifest.json";
+pub const POSES_FILE: &str = "poses.csv";
 
 /// Version of the on-disk format written by [`Dataset::save`].
 pub const FORMAT_VERSION: u32 = 1;
@@ -210,18 +214,70 @@ pub fn choose_points<R: Rng>(
     Ok(chosen)
 }
 
+/// `n` random test poses near the obstacles of `arena` (body edge 2–45 mm
+/// from a surface, spread over the dataset's distance bands, the nearest
+/// surface an obstacle when there is one), each at least 10 mm from every
+/// dataset point, with random headings.
+pub fn test_poses<R: Rng>(
+    arena: &Arena,
+    dataset_points: &[[f64; 2]],
+    n: usize,
+    rng: &mut R,
+) -> Result<Vec<Pose>> {
+    let mut poses = Vec::with_capacity(n);
+    let mut tries = 0usize;
+    while poses.len() < n {
+        tries += 1;
+        if tries > 2_000_000 {
+            return Err(Error::invalid(format!(
+                "arena `{}`: found no room for {n} test poses near its surfaces",
+                arena.name
+            )));
+        }
+        let p = Vec2::new(
+            rng.random::<f64>() * arena.size[0],
+            rng.random::<f64>() * arena.size[1],
+        );
+        if arena.is_occupied(p) {
+            continue;
+        }
+        let (lo, hi) = DISTANCE_BANDS_MM[poses.len() % DISTANCE_BANDS_MM.len()];
+        let edge_mm = (arena.clearance(p) - BODY_RADIUS) * 1000.0;
+        if !(edge_mm >= lo && edge_mm < hi) {
+            continue;
+        }
+        let walls =
+            p.x.min(p.y)
+                .min(arena.size[0] - p.x)
+                .min(arena.size[1] - p.y);
+        if !arena.obstacles.is_empty() && arena.clearance(p) >= walls {
+            continue;
+        }
+        if dataset_points
+            .iter()
+            .any(|q| (Vec2::new(q[0], q[1]) - p).norm() < 0.010)
+        {
+            continue;
+        }
+        let theta = (rng.random::<f64>() * 2.0 - 1.0) * std::f64::consts::PI;
+        poses.push(Pose::new(p.x, p.y, theta));
+    }
+    Ok(poses)
+}
+
 impl Dataset {
     /// Generates the training set: points, then `rotations` headings each,
     /// read by the simulated IR sensors.
     pub fn generate(config: &DatasetConfig, sensors: &IrSensors) -> Result<Dataset> {
-        if config.points == 0 || config.rotations == 0 {
-            return Err(Error::invalid(
-                "--points and --rotations must be at least 1",
-            ));
+        if config.points == 0 {
+            return Err(Error::field("points", "must be at least 1"));
+        }
+        if config.rotations == 0 {
+            return Err(Error::field("rotations", "must be at least 1"));
         }
         let arena = Arena::load(&config.arena)?;
-        let mut point_rng = rng_for(config.seed, 10);
-        let mut noise_rng = rng_for(config.seed, 11);
+        let mut point_rng = rng_for(config.seed, stream::DATASET_POINTS);
+        let mut noise_rng = rng_for(config.seed, stream::DATASET_NOISE);
         let points = choose_points(&arena, config.points, &mut point_rng)?;
         let mut samples = Vec::with_capacity(config.points * config.rotations);
         for (i, (p, _, _)) in points.iter().enumerate() {
@@ -287,24 +343,16 @@ impl Dataset {
 
     /// Writes `poses.csv` and `manifest.json` into `dir` (atomically).
     pub fn save(&self, dir: &Path) -> Result<()> {
-        io::write_string(&dir.join("poses.csv"), &self.to_csv())?;
-        io::write_json(&dir.join("manifest.json"), &self.manifest)
+        io::write_string(&dir.join(POSES_FILE), &self.to_csv())?;
+        io::write_json(&dir.join(MANIFEST_FILE), &self.manifest)
     }
 
     /// Reads a dataset folder, checking every row; errors name the file and line.
     pub fn load(dir: &Path) -> Result<Dataset> {
-        let manifest_path = dir.join("manifest.json");
+        let manifest_path = dir.join(MANIFEST_FILE);
         let manifest: Manifest = io::read_json(&manifest_path)?;
-        if manifest.format_version != FORMAT_VERSION {
-            return Err(Error::format(
-                &manifest_path,
-                format!(
-                    "format_version {} is not supported (expected {FORMAT_VERSION})",
-                    manifest.format_version
-                ),
-            ));
-        }
-        let csv_path = dir.join("poses.csv");
+        io::check_version(&manifest_path, manifest.format_version, FORMAT_VERSION)?;
+        let csv_path = dir.join(POSES_FILE);
         let text = io::read_string(&csv_path)?;
         let samples = parse_poses(&csv_path, &text)?;
         if samples.len() != manifest.rows {
@@ -318,6 +366,22 @@ impl Dataset {
             ));
         }
         Ok(Dataset { manifest, samples })
+    }
+
+    /// The arena the set was made in, as its manifest names it; refused if
+    /// the arena file now holds an arena of another name.
+    pub fn arena(&self, dir: &Path) -> Result<Arena> {
+        let arena = Arena::load(&self.manifest.arena)?;
+        if arena.name != self.manifest.arena_name {
+            return Err(Error::format(
+                dir.join(MANIFEST_FILE),
+                format!(
+                    "the dataset was made in arena `{}`, but `{}` now holds arena `{}`",
+                    self.manifest.arena_name, self.manifest.arena, arena.name
+                ),
+            ));
+        }
+        Ok(arena)
     }
 
     /// SHA-256 of the `poses.csv` content (recorded with trained models).

@@ -12,6 +12,20 @@ pub struct Vec2 {
 }
 
 impl Vec2 {
+    /// Parses `X,Y` (two finite numbers, metres).
+    pub fn parse(s: &str) -> crate::Result<Vec2> {
+        let v: Option<Vec<f64>> = s
+            .split(',')
+            .map(|p| p.trim().parse::<f64>().ok().filter(|x| x.is_finite()))
+            .collect();
+        match v.as_deref() {
+            Some([x, y]) => Ok(Vec2::new(*x, *y)),
+            _ => Err(crate::Error::invalid(format!(
+                "point `{s}`: expected X,Y (two finite numbers, metres)"
+            ))),
+        }
+    }
+
     pub const fn new(x: f64, y: f64) -> Self {
         Vec2 { x, y }
     }

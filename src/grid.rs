@@ -34,6 +34,16 @@ impl GridSpec {
     pub fn index(&self, col: usize, row: usize) -> usize {
         row * self.width + col
     }
+    /// The flat index of the neighbour `(dc, dr)` cells away from (col, row), if on the grid.
+    pub fn offset(&self, col: usize, row: usize, dc: isize, dr: isize) -> Option<usize> {
+        let c = col.checked_add_signed(dc).filter(|&v| v < self.width)?;
+        let r = row.checked_add_signed(dr).filter(|&v| v < self.height)?;
+        Some(self.index(c, r))
+    }
+    /// The flat indices of grid row `row`.
+    pub fn row_range(&self, row: usize) -> std::ops::Range<usize> {
+        self.index(0, row)..self.index(0, row) + self.width
+    }
     /// (col, row) of a flat index.
     pub fn col_row(&self, index: usize) -> (usize, usize) {
         (index % self.width, index / self.width)
@@ -354,7 +364,7 @@ pub fn load_map(yaml_path: &Path) -> Result<LoadedMap> {
     let mut grid = Grid::filled(spec, 0.5);
     for row in 0..spec.height {
         for col in 0..spec.width {
-            let v = img.pixels[spec.image_row(row) * spec.width + col];
+            let v = img.pixels[spec.index(col, spec.image_row(row))];
             let frac = f64::from(v) / f64::from(img.max);
             let p = if meta.negate == 1 { frac } else { 1.0 - frac };
             let value = match meta.mode {

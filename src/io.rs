@@ -66,6 +66,143 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Re
     })
 }
 
+/// Reads a config file in TOML over `defaults`: every key the file gives
+/// replaces the default's (tables merge key by key, so a partial `[pairs]`
+/// keeps the experiment's other pair defaults), `renamed` maps old key
+/// spellings to their current ones, and an unknown key or a value of the
+/// wrong type is an error naming the file, the line and the key.
+pub fn read_config<T>(path: &Path, defaults: &T, renamed: &[(&str, &str)]) -> Result<T>
+where
+    T: serde::Serialize + serde::de::DeserializeOwned,
+{
+    use serde_json::Value;
+    let text = read_string(path)?;
+    let table: toml::Table = parse_toml(path, &text)?;
+    let mut user = serde_json::to_value(table)
+        .map_err(|e| Error::format(path, format!("cannot read the config: {e}")))?;
+    if let Value::Object(map) = &mut user {
+        for (old, new) in renamed {
+            if let Some(v) = map.remove(*old) {
+                map.insert((*new).to_string(), v);
+            }
+        }
+    }
+    let mut merged = serde_json::to_value(defaults)
+        .map_err(|e| Error::format(path, format!("cannot encode the defaults: {e}")))?;
+    fn merge(
+        base: &mut Value,
+        over: Value,
+        at: &str,
+        text: &str,
+    ) -> std::result::Result<(), String> {
+        let (Value::Object(b), Value::Object(o)) = (&mut *base, &over) else {
+            *base = over;
+            return Ok(());
+        };
+        for (k, v) in o {
+            let key = if at.is_empty() {
+                k.clone()
+            } else {
+                format!("{at}.{k}")
+            };
+            match b.get_mut(k) {
+                Some(slot) => merge(slot, v.clone(), &key, text)?,
+                None => {
+                    let mut known: Vec<&str> = b.keys().map(String::as_str).collect();
+                    known.sort_unstable();
+                    return Err(format!(
+                        "{}unknown key `{key}` (expected one of: {})",
+                        line_of_key(text, &key),
+                        known.join(", ")
+                    ));
+                }
+            }
+        }
+        Ok(())
+    }
+    let defaults_json = merged.clone();
+    merge(&mut merged, user.clone(), "", &text).map_err(|m| Error::format(path, m))?;
+    serde_path_to_error::deserialize::<_, T>(merged).map_err(|e| {
+        let mut key = e.path().to_string();
+        if key == "." {
+            // Flattened fields lose their path: find the top-level key that fails alone.
+            key = first_failing_key::<T>(&defaults_json, &user).unwrap_or(key);
+        }
+        Error::format(
+            path,
+            format!("{}`{key}`: {}", line_of_key(&text, &key), e.inner()),
+        )
+    })
+}
+
+/// The first top-level key of `user` that fails to deserialize over `defaults` on its own.
+fn first_failing_key<T: serde::de::DeserializeOwned>(
+    defaults: &serde_json::Value,
+    user: &serde_json::Value,
+) -> Option<String> {
+    let serde_json::Value::Object(keys) = user else {
+        return None;
+    };
+    keys.iter().find_map(|(k, v)| {
+        let mut one = defaults.clone();
+        if let serde_json::Value::Object(map) = &mut one {
+            match (map.get_mut(k), v) {
+                (Some(serde_json::Value::Object(base)), serde_json::Value::Object(sub)) => {
+                    base.extend(sub.clone());
+                }
+                _ => {
+                    map.insert(k.clone(), v.clone());
+                }
+            }
+        }
+        serde_json::from_value::<T>(one).is_err().then(|| k.clone())
+    })
+}
+
+/// "line N: " of the line that sets dotted `key` in TOML `text`, or "".
+fn line_of_key(text: &str, key: &str) -> String {
+    let (table, leaf) = key.rsplit_once('.').unwrap_or(("", key));
+    let mut current = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if let Some(h) = t.strip_prefix('[') {
+            current = h
+                .trim_start_matches('[')
+                .split(']')
+                .next()
+                .unwrap_or("")
+                .trim()
+                .to_string();
+            continue;
+        }
+        let Some((k, _)) = t.split_once('=') else {
+            continue;
+        };
+        let k = k.trim().trim_matches('"');
+        let full = if current.is_empty() {
+            k.to_string()
+        } else {
+            format!("{current}.{k}")
+        };
+        if (current == table && k == leaf) || full == key {
+            return format!("line {}: ", i + 1);
+        }
+    }
+    String::new()
+}
+
+/// Checks the `format_version` of a file read from `path`.
+pub fn check_version(path: &Path, found: u32, supported: u32) -> Result<()> {
+    if found == supported {
+        Ok(())
+    } else {
+        Err(Error::format(
+            path,
+            format!("format_version {found} is not supported (expected {supported})"),
+        ))
+    }
+}
+
 /// Reads a whole text file.
 pub fn read_string(path: &Path) -> Result<String> {
     fs::read_to_string(path).map_err(|e| Error::io(path, e))

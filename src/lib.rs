@@ -6,10 +6,21 @@
 //! HoseinNezhad, "Sensor fusion by pseudo information measure: application
 //! to a mobile robot", ISA Transactions 41 (2002) 283–301.
 //!
-//! Modules follow the paper's pipeline; each depends only on those above it:
-//! `geometry` → `arena` → `khepera` → `dataset` → `model` → `fusion` →
-//! `grid` → `mapping` → `planning` → `metrics` → `sonar` → `experiment`,
-//! with `plot` drawing what they produce.
+//! ## Layers
+//!
+//! Each module uses only the modules listed before it (a test,
+//! `tests/layering.rs`, reads `src/` and checks this list):
+//!
+//! <!-- layers -->
+//! `error`, `io`, `rng`, `progress`, `geometry`, `grid`, `arena`, `khepera`,
+//! `dataset`, `model`, `fusion`, `mapping`, `planning`, `metrics`, `sonar`,
+//! `experiment`, `plot`, `commands`
+//! <!-- /layers -->
+//!
+//! The library proper ends with `experiment`: it prints nothing and knows
+//! no command line. `plot` draws what the library produces; `commands` (one
+//! file per subcommand) is the only layer that prints, draws progress bars
+//! or decides policy, and `main.rs` only parses arguments.
 //!
 //! Fusing two agreeing readings with Bayes and with J2 (EQUATIONS.md §1):
 //! ```
@@ -35,6 +46,7 @@ pub mod model;
 pub mod planning;
 pub mod plot;
 pub mod progress;
+pub mod rng;
 pub mod sonar;
 
 pub use error::{Error, Result};

@@ -15,8 +15,9 @@ use crate::fusion::{Clamp, EvidenceGrid, Rule};
 use crate::geometry::Vec2;
 use crate::grid::{Grid, GridSpec, ProbabilityGrid};
 use crate::khepera::ir::IrSensors;
-use crate::khepera::sim::{random_free_pose, rng_for, stream, ExploreConfig, Explorer};
+use crate::khepera::sim::{random_free_pose, ExploreConfig, Explorer};
 use crate::khepera::{IrReading, Pose};
+use crate::rng::{rng_for, stream};
 use serde::{Deserialize, Serialize};
 
 /// An inverse sensor model: P(occupied) of cells (robot frame) given a reading.
@@ -36,8 +37,8 @@ impl InverseModel for crate::model::InverseSensorModel {
     }
 }
 
-/// Which pose the local maps are placed with.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+/// Which pose the local maps are placed with: `odometry` or `truth`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum PoseSource {
     /// Dead reckoning from the encoders (re-calibrated every K iterations).
@@ -46,8 +47,24 @@ pub enum PoseSource {
     Truth,
 }
 
-/// Settings of one mapping run.
+impl std::str::FromStr for PoseSource {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "odometry" => Ok(PoseSource::Odometry),
+            "truth" => Ok(PoseSource::Truth),
+            _ => Err(Error::field(
+                "pose",
+                format!("must be `odometry` or `truth`, got `{s}`"),
+            )),
+        }
+    }
+}
+
+/// Settings of one mapping run: the `map` command's flags and the map keys
+/// of the experiment configs. Defaults (the paper's run) are in [`Default`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
 pub struct MapConfig {
     /// Sensing iterations (the paper: 1000).
     pub iterations: usize,
@@ -55,6 +72,9 @@ pub struct MapConfig {
     pub resolution: f64,
     /// Cells of wall around the arena in the map.
     pub margin_cells: usize,
+    /// Seed of the start pose, sensor noise, wheel slip and wander (set by
+    /// `--seed` or per experiment seed, so not a config key).
+    #[serde(skip)]
     pub seed: u64,
     /// Snap the dead-reckoning estimate to the true pose every K iterations (0 = never).
     pub calibrate_every: usize,
@@ -66,6 +86,17 @@ pub struct MapConfig {
 
 /// Default K of `--calibrate-every`: every 50 iterations (about 0.5 m of travel).
 pub const DEFAULT_CALIBRATE_EVERY: usize = 50;
+
+impl MapConfig {
+    /// Checks every setting; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        crate::error::require_positive("resolution", self.resolution, " of metres")?;
+        if self.iterations == 0 {
+            return Err(Error::field("iterations", "must be at least 1"));
+        }
+        Ok(())
+    }
+}
 
 impl Default for MapConfig {
     fn default() -> Self {
@@ -122,6 +153,24 @@ impl Survey {
         }
     }
 
+    /// The true and estimated poses of every iteration as CSV (theta in degrees).
+    pub fn trajectory_csv(&self) -> String {
+        let mut out = String::from("iteration,true_x,true_y,true_theta,est_x,est_y,est_theta\n");
+        for (i, (t, e)) in self.true_path.iter().zip(&self.estimated_path).enumerate() {
+            out.push_str(&format!(
+                "{},{:.6},{:.6},{:.3},{:.6},{:.6},{:.3}\n",
+                i + 1,
+                t.x,
+                t.y,
+                t.theta.to_degrees(),
+                e.x,
+                e.y,
+                e.theta.to_degrees()
+            ));
+        }
+        out
+    }
+
     /// Number of cell updates over the whole run.
     pub fn fused_cells(&self) -> usize {
         self.local_maps.iter().map(|l| l.cells.len()).sum()
@@ -166,15 +215,7 @@ pub fn survey<M: InverseModel>(
     config: &MapConfig,
     mut progress: impl FnMut(usize),
 ) -> Result<Survey> {
-    if !(config.resolution.is_finite() && config.resolution > 0.0) {
-        return Err(Error::invalid(format!(
-            "--resolution must be a positive number of metres, got {}",
-            config.resolution
-        )));
-    }
-    if config.iterations == 0 {
-        return Err(Error::invalid("--iterations must be at least 1"));
-    }
+    config.validate()?;
     let spec = arena.grid_spec(config.resolution, config.margin_cells);
     let start = random_free_pose(arena, 0.02, &mut rng_for(config.seed, stream::START))?;
     let mut robot = Explorer::new(

@@ -129,6 +129,24 @@ fn describe(s: &GridSpec) -> String {
     )
 }
 
+/// A map's scores against an ideal map and, as a reference, those of the
+/// uninformed map (all 1/2) on the same grid.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ScoreReport {
+    #[serde(flatten)]
+    pub map: MapScores,
+    pub uninformed: MapScores,
+}
+
+/// Scores `map` and the uninformed map against `ideal`.
+pub fn score_with_reference(map: &ProbabilityGrid, ideal: &Grid<CellClass>) -> Result<ScoreReport> {
+    let uninformed = Grid::filled(map.spec, 0.5);
+    Ok(ScoreReport {
+        map: score_map(map, ideal)?,
+        uninformed: score_map(&uninformed, ideal)?,
+    })
+}
+
 /// Eqs. (34), (35) and the cross-entropy of `map` against `ideal`, checked:
 /// errors if the grids differ in size, resolution or origin, if B ∪ P is
 /// empty, or if a scored cell of the map is NaN.
@@ -226,9 +244,9 @@ pub fn perimeter_distances(ideal: &Grid<CellClass>) -> Grid<f64> {
     }
     for row in 0..h {
         line_in.clear();
-        line_in.extend_from_slice(&sq[row * w..(row + 1) * w]);
+        line_in.extend_from_slice(&sq[spec.row_range(row)]);
         scratch.transform(&line_in, &mut line_out[..w]);
-        sq[row * w..(row + 1) * w].copy_from_slice(&line_out[..w]);
+        sq[spec.row_range(row)].copy_from_slice(&line_out[..w]);
     }
     Grid {
         spec,

@@ -42,8 +42,11 @@ use std::collections::BinaryHeap;
 use std::fmt;
 use std::str::FromStr;
 
-/// Which neighbours a route may step to.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+/// Which neighbours a route may step to. In configs it is the number 4 or 8.
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize,
+)]
+#[serde(try_from = "u8", into = "u8")]
 pub enum Connectivity {
     /// The 4 edge neighbours.
     Four,
@@ -80,6 +83,29 @@ impl Connectivity {
         match self {
             Connectivity::Four => dx + dy,
             Connectivity::Eight => dx.max(dy),
+        }
+    }
+}
+
+impl TryFrom<u8> for Connectivity {
+    type Error = Error;
+    fn try_from(n: u8) -> Result<Self> {
+        match n {
+            4 => Ok(Connectivity::Four),
+            8 => Ok(Connectivity::Eight),
+            _ => Err(Error::field(
+                "connectivity",
+                format!("must be 4 or 8, got {n}"),
+            )),
+        }
+    }
+}
+
+impl From<Connectivity> for u8 {
+    fn from(c: Connectivity) -> u8 {
+        match c {
+            Connectivity::Four => 4,
+            Connectivity::Eight => 8,
         }
     }
 }
@@ -130,6 +156,16 @@ pub struct PlanOptions {
     pub heuristic: Heuristic,
 }
 
+impl PlanOptions {
+    /// The default options with neighbourhood `conn`.
+    pub fn connected(conn: Connectivity) -> Self {
+        PlanOptions {
+            conn,
+            ..PlanOptions::default()
+        }
+    }
+}
+
 /// A route: its cells from start to goal and its cost Σ μ (eq. 27).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Route {
@@ -173,11 +209,7 @@ pub fn astar(
     goal: (usize, usize),
     conn: Connectivity,
 ) -> Result<Route> {
-    let opts = PlanOptions {
-        conn,
-        ..PlanOptions::default()
-    };
-    astar_with(grid, start, goal, &opts)
+    astar_with(grid, start, goal, &PlanOptions::connected(conn))
 }
 
 /// A* with explicit [`PlanOptions`]; also errors when the goal is unreachable
@@ -226,21 +258,8 @@ pub fn astar_with(
     Err(map.unreachable(opts))
 }
 
-/// Plain Dijkstra search for the same cheapest route (reference for A*).
-pub fn dijkstra(
-    grid: &ProbabilityGrid,
-    start: (usize, usize),
-    goal: (usize, usize),
-    conn: Connectivity,
-) -> Result<Route> {
-    let opts = PlanOptions {
-        conn,
-        ..PlanOptions::default()
-    };
-    dijkstra_with(grid, start, goal, &opts)
-}
-
-/// Dijkstra with explicit [`PlanOptions`] (the heuristic setting is ignored).
+/// Plain Dijkstra search for the same cheapest route (the reference for
+/// A*; the heuristic setting is ignored).
 pub fn dijkstra_with(
     grid: &ProbabilityGrid,
     start: (usize, usize),
@@ -403,11 +422,7 @@ impl<'a> Map<'a> {
     fn neighbours(&self, i: usize, conn: Connectivity) -> impl Iterator<Item = usize> + '_ {
         let spec = self.grid.spec;
         let (c, r) = spec.col_row(i);
-        let at = move |dc: isize, dr: isize| -> Option<usize> {
-            let nc = c.checked_add_signed(dc).filter(|&v| v < spec.width)?;
-            let nr = r.checked_add_signed(dr).filter(|&v| v < spec.height)?;
-            Some(spec.index(nc, nr))
-        };
+        let at = move |dc: isize, dr: isize| spec.offset(c, r, dc, dr);
         conn.steps().iter().filter_map(move |&(dc, dr)| {
             let j = at(dc, dr)?;
             if self.blocked[j] {
@@ -583,7 +598,7 @@ mod tests {
             let (s, t) = (random_cell(&mut rng, &g), random_cell(&mut rng, &g));
             for conn in [Connectivity::Four, Connectivity::Eight] {
                 let a = astar(&g, s, t, conn).unwrap();
-                let d = dijkstra(&g, s, t, conn).unwrap();
+                let d = dijkstra_with(&g, s, t, &PlanOptions::connected(conn)).unwrap();
                 assert_valid(&g, &a, s, t, conn);
                 assert_valid(&g, &d, s, t, conn);
                 assert!(
@@ -638,7 +653,7 @@ mod tests {
                     ..PlanOptions::default()
                 };
                 let a = astar_with(&g, s, t, &opts).unwrap();
-                let d = dijkstra(&g, s, t, conn).unwrap();
+                let d = dijkstra_with(&g, s, t, &PlanOptions::connected(conn)).unwrap();
                 assert_valid(&g, &a, s, t, conn);
                 if has_zero {
                     assert!(a.cost >= d.cost - 1e-9);
@@ -685,7 +700,13 @@ mod tests {
                 .contains("start cell (3, 0) is outside the 3×2 map"),
             "{e}"
         );
-        let e = dijkstra(&g, (0, 0), (0, 2), Connectivity::Eight).unwrap_err();
+        let e = dijkstra_with(
+            &g,
+            (0, 0),
+            (0, 2),
+            &PlanOptions::connected(Connectivity::Eight),
+        )
+        .unwrap_err();
         assert!(e.to_string().contains("goal cell (0, 2)"), "{e}");
 
         // μ = 1 is passable by default ...
@@ -721,7 +742,13 @@ mod tests {
         );
         let mut big = g.clone();
         big.data[0] = 1.5;
-        assert!(dijkstra(&big, (0, 0), (2, 0), Connectivity::Four).is_err());
+        assert!(dijkstra_with(
+            &big,
+            (0, 0),
+            (2, 0),
+            &PlanOptions::connected(Connectivity::Four)
+        )
+        .is_err());
     }
 
     #[test]

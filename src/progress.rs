@@ -1,16 +1,21 @@
-//! Progress bars on stderr (hidden automatically when stderr is not a terminal).
+//! Progress reporting from long library work, without the library knowing
+//! how (or whether) it is shown: the command layer supplies an observer
+//! (a progress bar), tests and benches pass [`Silent`].
 
-use indicatif::{ProgressBar, ProgressStyle};
-
-/// A bar over `len` steps with a message, e.g. `bar(1000, "mapping j5")`.
-pub fn bar(len: u64, message: impl Into<String>) -> ProgressBar {
-    let pb = ProgressBar::new(len);
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{msg:>14} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, eta {eta})",
-        )
-        .expect("valid template"),
-    );
-    pb.set_message(message.into());
-    pb
+/// Receives progress of one piece of long work.
+pub trait Progress {
+    /// Work of `total` steps begins.
+    fn start(&self, _total: u64, _label: &str) {}
+    /// `steps` more steps are done.
+    fn advance(&self, _steps: u64) {}
+    /// A short status (e.g. the current seed or block MSE).
+    fn message(&self, _text: &str) {}
+    /// The work is over (successfully or not).
+    fn finish(&self) {}
 }
+
+/// Reports nothing.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Silent;
+
+impl Progress for Silent {}

@@ -4,22 +4,15 @@
 
 use irmodel::fusion::dempster::{combine, Mass};
 use irmodel::fusion::fuzzy::dombi_union;
+use irmodel::fusion::pinfo::ALL_RULES;
 use irmodel::fusion::{EvidenceGrid, Rule};
 use proptest::prelude::*;
 
 /// Every named rule plus a few `pow:Q`.
 fn rules() -> Vec<Rule> {
-    vec![
-        Rule::Bayes { prior: 0.5 },
-        Rule::J2,
-        Rule::J3,
-        Rule::J4,
-        Rule::J5,
-        Rule::J6,
-        Rule::Pow(0.5),
-        Rule::Pow(1.5),
-        Rule::Pow(3.0),
-    ]
+    let mut all = ALL_RULES.to_vec();
+    all.extend([0.5, 1.5, 3.0].map(Rule::Pow));
+    all
 }
 
 fn rule() -> impl Strategy<Value = Rule> {

@@ -23,7 +23,6 @@ fn quick(max_steps: usize) -> TrainConfig {
     TrainConfig {
         max_steps,
         block: 2000,
-        progress: false,
         ..TrainConfig::default()
     }
 }
@@ -31,7 +30,7 @@ fn quick(max_steps: usize) -> TrainConfig {
 /// A small trained model saved in a fresh folder.
 fn saved_model(dir: &Path) -> model::TrainOutcome {
     let (d, a) = dataset();
-    let o = model::train(d, a, &quick(4000)).unwrap();
+    let o = model::train(d, a, &quick(4000), &irmodel::progress::Silent).unwrap();
     model::training::save(&o, dir).unwrap();
     o
 }
@@ -41,10 +40,9 @@ fn training_reaches_the_papers_target() {
     let (d, a) = dataset();
     let config = TrainConfig {
         max_steps: 300_000,
-        progress: false,
         ..TrainConfig::default()
     };
-    let o = model::train(d, a, &config).unwrap();
+    let o = model::train(d, a, &config, &irmodel::progress::Silent).unwrap();
     assert!(
         o.reached_target,
         "block MSE {:.4} after {} steps",
@@ -61,7 +59,7 @@ fn training_reaches_the_papers_target() {
 fn save_load_round_trips_to_identical_outputs() {
     let dir = tempfile::tempdir().unwrap();
     let o = saved_model(dir.path());
-    for f in ["model.bpk", "metadata.json", "curve.csv", "curve.png"] {
+    for f in ["model.bpk", "metadata.json", "curve.csv"] {
         assert!(dir.path().join(f).exists(), "{f} missing");
     }
     let m = InverseSensorModel::load(dir.path()).unwrap();
@@ -147,48 +145,46 @@ fn corrupted_or_missing_model_file_is_a_clear_error() {
 #[test]
 fn same_seed_same_weights() {
     let (d, a) = dataset();
-    let a1 = model::train(d, a, &quick(3000)).unwrap();
-    let a2 = model::train(d, a, &quick(3000)).unwrap();
+    let a1 = model::train(d, a, &quick(3000), &irmodel::progress::Silent).unwrap();
+    let a2 = model::train(d, a, &quick(3000), &irmodel::progress::Silent).unwrap();
     assert_eq!(a1.model.parameters(), a2.model.parameters());
     assert_eq!(a1.curve, a2.curve);
     let other = TrainConfig {
         seed: 2,
         ..quick(3000)
     };
-    let b = model::train(d, a, &other).unwrap();
+    let b = model::train(d, a, &other, &irmodel::progress::Silent).unwrap();
     assert_ne!(a1.model.parameters(), b.model.parameters());
 }
 
 #[test]
-fn local_map_command_validates_readings() {
+fn local_maps_are_read_validated_and_written_as_csv() {
+    use irmodel::model::inference::{local_maps_csv, parse_reading, read_readings};
     let dir = tempfile::tempdir().unwrap();
     saved_model(dir.path());
-    let csv = model::local_map_command(dir.path(), Some("1,2,3,4,5,6,7,8"), None, None).unwrap();
+    let m = InverseSensorModel::load(dir.path()).unwrap();
+    let cells = m.spec().cells();
+    let one = parse_reading("1,2,3,4,5,6,7,8").unwrap();
+    let csv = local_maps_csv(&cells, &[m.predict(&one, &cells)]);
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines[0], "reading,x,y,p");
     assert_eq!(lines.len(), 1 + 441);
-    let e = model::local_map_command(dir.path(), Some("1,2,3"), None, None)
+    assert!(parse_reading("1,2,3").unwrap_err().contains("8 readings"));
+    assert!(parse_reading("1,2,3,4,5,6,7,2000")
         .unwrap_err()
-        .to_string();
-    assert!(e.contains("8 readings"), "{e}");
-    let e = model::local_map_command(dir.path(), Some("1,2,3,4,5,6,7,2000"), None, None)
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("R7"), "{e}");
+        .contains("R7"));
     let f = dir.path().join("ir.txt");
     std::fs::write(
         &f,
         "ir0 ir1 ir2 ir3 ir4 ir5 ir6 ir7\n1 2 3 4 5 6 7 8\n\n1,2,3,4,5,6,7,x\n",
     )
     .unwrap();
-    let e = model::local_map_command(dir.path(), None, Some(&f), None)
-        .unwrap_err()
-        .to_string();
+    let e = read_readings(&f).unwrap_err().to_string();
     assert!(e.contains("ir.txt") && e.contains("line 4"), "{e}");
     std::fs::write(&f, "1 2 3 4 5 6 7 8\n900,900,0,0,0,0,0,0\n").unwrap();
-    let png = dir.path().join("lm.png");
-    let csv = model::local_map_command(dir.path(), None, Some(&f), Some(&png)).unwrap();
+    let readings = read_readings(&f).unwrap();
+    let maps: Vec<Vec<f64>> = readings.iter().map(|r| m.predict(r, &cells)).collect();
+    let csv = local_maps_csv(&cells, &maps);
     assert_eq!(csv.lines().count(), 1 + 2 * 441);
     assert!(csv.lines().last().unwrap().starts_with("2,"));
-    assert!(png.exists());
 }

@@ -2,7 +2,7 @@
 //! experiment, checked on hand-computed cases.
 
 use irmodel::arena::Arena;
-use irmodel::experiment::read_rows;
+use irmodel::experiment::report::rows_csv;
 use irmodel::experiment::table1::{run_table1, Method, Table1Config};
 use irmodel::fusion::dempster::DempsterGrid;
 use irmodel::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
@@ -11,6 +11,7 @@ use irmodel::geometry::Vec2;
 use irmodel::grid::GridSpec;
 use irmodel::khepera::sim::rng_for;
 use irmodel::khepera::Pose;
+use irmodel::progress::Silent;
 use irmodel::sonar::model::{
     directivity, f_e, f_o, m1, m2, probability, CellEvidence, ModelConfig, Reading, SensorModel,
 };
@@ -342,7 +343,11 @@ fn invalid_settings_are_rejected_by_name() {
     assert!(msg.contains("max_range_m"), "{msg}");
     let mut cfg = Table1Config::default();
     cfg.model.k_e = 1.5;
-    assert!(cfg.validate().unwrap_err().contains("model.k_e"));
+    assert!(cfg
+        .validate()
+        .unwrap_err()
+        .to_string()
+        .contains("model.k_e"));
 }
 
 #[test]
@@ -378,19 +383,13 @@ fn tiny_experiment_end_to_end_is_reproducible() {
         ..Table1Config::default()
     };
     config.pairs.count = 3;
-    let dir = tempfile::tempdir().unwrap();
-    let report = run_table1(&config, &[1], dir.path()).unwrap();
-    for f in ["table1.csv", "table1.md", "pairs.json", "fig07-ideal.png"] {
-        assert!(dir.path().join(f).is_file(), "{f} missing");
+    let report = run_table1(&config, &[1], &Silent).unwrap();
+    let methods: Vec<Method> = report.first_seed.iter().map(|m| m.0).collect();
+    assert_eq!(methods, Method::ALL.to_vec());
+    for (m, _, routes) in &report.first_seed {
+        assert_eq!(routes.len(), if m.planned() { 3 } else { 0 }, "{m:?}");
     }
-    for m in Method::ALL {
-        let png = dir
-            .path()
-            .join(format!("fig{:02}-{}.png", m.figure(), m.name()));
-        assert!(png.is_file(), "{} missing", png.display());
-    }
-    let rows = read_rows(&dir.path().join("table1.csv")).unwrap();
-    assert_eq!(rows, report.rows);
+    let rows = &report.rows;
     assert_eq!(rows.len(), 7);
     for (row, m) in rows.iter().zip(Method::ALL) {
         assert_eq!(row.method, m.name());
@@ -401,18 +400,17 @@ fn tiny_experiment_end_to_end_is_reproducible() {
         }
     }
     assert!(report.markdown.contains("| PINFO J5 (`j5`) |"));
-    // the same seed again (without plots) gives the same bytes
-    config.plots = false;
-    let again = tempfile::tempdir().unwrap();
-    run_table1(&config, &[1], again.path()).unwrap();
-    let a = std::fs::read(dir.path().join("table1.csv")).unwrap();
-    let b = std::fs::read(again.path().join("table1.csv")).unwrap();
-    assert_eq!(a, b);
+    let csv = |r: &[irmodel::experiment::ResultRow]| rows_csv(Path::new("t.csv"), r).unwrap();
+    // the same seed again gives the same bytes
+    let again = run_table1(&config, &[1], &Silent).unwrap();
+    assert_eq!(csv(&again.rows), csv(rows));
     // the pairs can be read back and reused
-    config.pairs.file = Some(dir.path().join("pairs.json"));
-    let reused = tempfile::tempdir().unwrap();
-    run_table1(&config, &[1], reused.path()).unwrap();
-    assert_eq!(std::fs::read(reused.path().join("table1.csv")).unwrap(), a);
+    let dir = tempfile::tempdir().unwrap();
+    let pairs = dir.path().join("pairs.json");
+    irmodel::io::write_json(&pairs, &report.pairs).unwrap();
+    config.pairs.file = Some(pairs);
+    let reused = run_table1(&config, &[1], &Silent).unwrap();
+    assert_eq!(csv(&reused.rows), csv(rows));
 }
 
 /// The full default run (5 seeds of 4500 poses) into experiments/results/table1:
@@ -420,6 +418,10 @@ fn tiny_experiment_end_to_end_is_reproducible() {
 #[test]
 #[ignore]
 fn full_default_run() {
-    let out = Path::new(env!("CARGO_MANIFEST_DIR")).join("experiments/results/table1");
-    irmodel::experiment::table1::table1_command(None, 5, &out).unwrap();
+    let status = std::process::Command::new(env!("CARGO_BIN_EXE_irmodel"))
+        .args(["experiment", "table1"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .status()
+        .unwrap();
+    assert!(status.success());
 }

@@ -1,9 +1,13 @@
 //! The paper's experiments: Table 1 (ultrasonic simulation) and Table 2
 //! (Khepera IR mapping), with what they share: start/goal pairs in the true
-//! free space, route evaluation on a built map, result rows and summaries.
+//! free space, route evaluation on a built map, result rows, and the
+//! renderer of their tables ([`report`]).
 
+pub mod report;
 pub mod table1;
 pub mod table2;
+
+pub use report::read_rows;
 
 use crate::arena::Arena;
 use crate::error::{Error, Result};
@@ -13,7 +17,7 @@ use crate::metrics::{perimeter_distances, safety, SAFETY_GAMMA};
 use crate::planning::{astar, astar_with, route_length_m, Connectivity, PlanOptions};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
+use std::path::PathBuf;
 
 /// One start/goal pair (world coordinates, m).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -109,31 +113,96 @@ pub fn generate_pairs<R: Rng>(
     Ok(pairs)
 }
 
-/// The start/goal pairs: read from `file` (e.g. the `pairs.json` of an
-/// earlier run) when given, else drawn by [`generate_pairs`] from a
-/// ChaCha8 stream of `seed`, so every seed and method shares them.
-pub fn load_or_generate_pairs(
-    file: Option<&Path>,
-    arena: &Arena,
-    spec: GridSpec,
-    rules: &PairRules,
-    seed: u64,
-    stream: u64,
-) -> Result<Vec<Pair>> {
-    match file {
-        Some(f) => {
-            let pairs: Vec<Pair> = crate::io::read_json(f)?;
-            if pairs.is_empty() {
-                return Err(Error::format(f, "no pairs in the file"));
-            }
-            Ok(pairs)
+/// Where an experiment's start/goal pairs come from (its `[pairs]` table;
+/// each experiment has its own defaults).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PairsConfig {
+    /// Number of pairs (30 in the paper).
+    pub count: usize,
+    /// Seed of the pair draw (independent of the experiment seeds).
+    pub seed: u64,
+    /// Free distance every start and goal keeps from the true obstacles (m).
+    pub clearance_m: f64,
+    /// Smallest start–goal distance, as a fraction of the arena diagonal.
+    pub min_separation: f64,
+    /// The shortest collision-free route must be at least this many times the straight line.
+    pub min_detour: f64,
+    /// Read the pairs from this JSON file (e.g. an earlier `pairs.json`) instead of drawing them.
+    pub file: Option<PathBuf>,
+}
+
+impl PairsConfig {
+    /// The drawing rules of [`generate_pairs`].
+    pub fn rules(&self) -> PairRules {
+        PairRules {
+            count: self.count,
+            clearance_m: self.clearance_m,
+            min_separation: self.min_separation,
+            min_detour: self.min_detour,
         }
-        None => generate_pairs(
-            arena,
-            spec,
-            rules,
-            &mut crate::khepera::sim::rng_for(seed, stream),
-        ),
+    }
+
+    /// Checks every setting; errors name the field (`pairs.count`, …).
+    pub fn validate(&self) -> Result<()> {
+        if self.count == 0 {
+            return Err(Error::field("pairs.count", "must be at least 1"));
+        }
+        crate::error::require_non_negative("pairs.clearance_m", self.clearance_m)?;
+        if !(0.0..1.0).contains(&self.min_separation) {
+            return Err(Error::field(
+                "pairs.min_separation",
+                format!("must be in [0, 1), got {}", self.min_separation),
+            ));
+        }
+        if !(self.min_detour >= 1.0 && self.min_detour.is_finite()) {
+            return Err(Error::field(
+                "pairs.min_detour",
+                format!("must be >= 1, got {}", self.min_detour),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The start/goal pairs: read from `file` when given, else drawn by
+    /// [`generate_pairs`] from stream `stream` of `seed`, so every seed and
+    /// method of the experiment shares them.
+    pub fn pairs(&self, arena: &Arena, spec: GridSpec, stream: u64) -> Result<Vec<Pair>> {
+        match &self.file {
+            Some(f) => {
+                let pairs: Vec<Pair> = crate::io::read_json(f)?;
+                if pairs.is_empty() {
+                    return Err(Error::format(f, "no pairs in the file"));
+                }
+                Ok(pairs)
+            }
+            None => generate_pairs(
+                arena,
+                spec,
+                &self.rules(),
+                &mut crate::rng::rng_for(self.seed, stream),
+            ),
+        }
+    }
+}
+
+/// The config list `field` is not empty and names each item once (a
+/// duplicate would make a "± 0" interval out of copies).
+pub fn check_unique<T: PartialEq>(
+    field: &str,
+    items: &[T],
+    name: impl Fn(&T) -> String,
+) -> Result<()> {
+    if items.is_empty() {
+        return Err(Error::field(field, "must list at least one method"));
+    }
+    match items
+        .iter()
+        .enumerate()
+        .find(|(i, m)| items[..*i].contains(m))
+    {
+        Some((_, m)) => Err(Error::field(field, format!("lists `{}` twice", name(m)))),
+        None => Ok(()),
     }
 }
 
@@ -194,198 +263,9 @@ pub struct ResultRow {
     pub augmented_occupancy: f64,
 }
 
-/// Writes result rows as CSV (atomically).
-pub fn write_rows(path: &Path, rows: &[ResultRow]) -> Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r)
-            .map_err(|e| Error::format(path, e.to_string()))?;
-    }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| Error::format(path, e.to_string()))?;
-    crate::io::write_atomic(path, &bytes)
-}
-
-/// Reads result rows back (for reproducibility checks and re-summaries).
-pub fn read_rows(path: &Path) -> Result<Vec<ResultRow>> {
-    let text = crate::io::read_string(path)?;
-    let mut r = csv::Reader::from_reader(text.as_bytes());
-    r.deserialize()
-        .enumerate()
-        .map(|(i, row)| row.map_err(|e| Error::format(path, format!("line {}: {e}", i + 2))))
-        .collect()
-}
-
-/// Two-sided 97.5 % quantile of Student's t with `df` degrees of freedom.
-fn t975(df: usize) -> f64 {
-    const T: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
-        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
-        2.052, 2.048, 2.045, 2.042,
-    ];
-    if df == 0 {
-        f64::NAN
-    } else {
-        T.get(df - 1).copied().unwrap_or(1.96)
-    }
-}
-
-/// Mean and half-width of the 95 % confidence interval (Student's t); the
-/// half-width is NaN for a single value.
-pub fn mean_ci95(values: &[f64]) -> (f64, f64) {
-    let n = values.len();
-    if n == 0 {
-        return (f64::NAN, f64::NAN);
-    }
-    let mean = values.iter().sum::<f64>() / n as f64;
-    if n == 1 {
-        return (mean, f64::NAN);
-    }
-    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-    (mean, t975(n - 1) * (var / n as f64).sqrt())
-}
-
-/// "mean ± ci" with `digits` decimals (just the mean for one seed).
-pub fn format_ci(values: &[f64], digits: usize) -> String {
-    let (m, h) = mean_ci95(values);
-    if values.is_empty() {
-        "–".into()
-    } else if h.is_nan() {
-        format!("{m:.digits$}")
-    } else {
-        format!("{m:.digits$} ± {h:.digits$}")
-    }
-}
-
-/// A Markdown table.
-pub fn markdown_table(headers: &[&str], rows: &[Vec<String>]) -> String {
-    let mut s = format!(
-        "| {} |\n|{}|\n",
-        headers.join(" | "),
-        headers.iter().map(|_| "---").collect::<Vec<_>>().join("|")
-    );
-    for r in rows {
-        s.push_str(&format!("| {} |\n", r.join(" | ")));
-    }
-    s
-}
-
-/// The methods of `rows`, in first-seen order.
-pub fn methods(rows: &[ResultRow]) -> Vec<&str> {
-    let mut out: Vec<&str> = Vec::new();
-    for r in rows {
-        if !out.contains(&r.method.as_str()) {
-            out.push(&r.method);
-        }
-    }
-    out
-}
-
-/// Paired differences against `baseline`: for every other method, the
-/// per-seed difference (method − baseline) of each column, as mean ± 95 %
-/// CI. All methods of a seed share one robot run, so these intervals show
-/// what the fusion rule alone changes, without the spread between runs.
-pub fn paired_rows(rows: &[ResultRow], baseline: &str) -> Vec<Vec<String>> {
-    let methods: Vec<&str> = methods(rows)
-        .into_iter()
-        .filter(|m| *m != baseline)
-        .collect();
-    let base = |seed: u64| rows.iter().find(|r| r.method == baseline && r.seed == seed);
-    methods
-        .iter()
-        .map(|m| {
-            let diffs = |f: &dyn Fn(&ResultRow) -> Option<f64>| -> Vec<f64> {
-                rows.iter()
-                    .filter(|r| r.method == *m)
-                    .filter_map(|r| Some(f(r)? - f(base(r.seed)?)?))
-                    .collect()
-            };
-            vec![
-                format!("{m} − {baseline}"),
-                format_ci(&diffs(&|r| r.sum_len_m), 2),
-                format_ci(&diffs(&|r| r.sum_alpha_d), 1),
-                format_ci(&diffs(&|r| Some(r.fitness)), 4),
-                format_ci(&diffs(&|r| Some(r.augmented_occupancy)), 0),
-            ]
-        })
-        .collect()
-}
-
-/// Which methods differ from `baseline` in a column beyond chance: the 95 %
-/// CI of their paired per-seed difference excludes 0 (needs ≥ 2 seeds).
-pub fn significant_vs(
-    rows: &[ResultRow],
-    baseline: &str,
-    column: impl Fn(&ResultRow) -> Option<f64>,
-) -> String {
-    let methods: Vec<&str> = methods(rows)
-        .into_iter()
-        .filter(|m| *m != baseline)
-        .collect();
-    let found: Vec<String> = methods
-        .iter()
-        .filter_map(|m| {
-            let d: Vec<f64> = rows
-                .iter()
-                .filter(|r| r.method == *m)
-                .filter_map(|r| {
-                    let b = rows
-                        .iter()
-                        .find(|x| x.method == baseline && x.seed == r.seed)?;
-                    Some(column(r)? - column(b)?)
-                })
-                .collect();
-            let (mean, half) = mean_ci95(&d);
-            (half.is_finite() && mean.abs() > half)
-                .then(|| format!("{m} {}", if mean > 0.0 { "higher" } else { "lower" }))
-        })
-        .collect();
-    if found.is_empty() {
-        format!("no method differs from {baseline} beyond the seed-to-seed noise")
-    } else {
-        format!(
-            "paired against {baseline}, beyond noise: {}",
-            found.join(", ")
-        )
-    }
-}
-
-/// The mean-over-seeds summary rows (one per method, in first-seen order):
-/// method, Σ Len, Σ α_d, fitness, a_O.
-pub fn summary_rows(rows: &[ResultRow]) -> Vec<Vec<String>> {
-    methods(rows)
-        .iter()
-        .map(|m| {
-            let of = |f: &dyn Fn(&ResultRow) -> Option<f64>| -> Vec<f64> {
-                rows.iter()
-                    .filter(|r| r.method == *m)
-                    .filter_map(f)
-                    .collect()
-            };
-            vec![
-                m.to_string(),
-                format_ci(&of(&|r| r.sum_len_m), 2),
-                format_ci(&of(&|r| r.sum_alpha_d), 1),
-                format_ci(&of(&|r| Some(r.fitness)), 4),
-                format_ci(&of(&|r| Some(r.augmented_occupancy)), 0),
-            ]
-        })
-        .collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn confidence_interval_by_hand() {
-        // values 1, 2, 3: mean 2, sd 1, n 3 → half-width t(2)·1/√3 = 4.303/1.732 = 2.484
-        let (m, h) = mean_ci95(&[1.0, 2.0, 3.0]);
-        assert!((m - 2.0).abs() < 1e-12 && (h - 4.303 / 3f64.sqrt()).abs() < 1e-9);
-        assert!(mean_ci95(&[5.0]).1.is_nan());
-        assert_eq!(format_ci(&[5.0], 1), "5.0");
-    }
 
     #[test]
     fn pairs_are_far_apart_free_and_need_detours() {
@@ -397,7 +277,7 @@ mod tests {
             min_separation: 0.4,
             min_detour: 1.15,
         };
-        let mut rng = crate::khepera::sim::rng_for(7, 20);
+        let mut rng = crate::rng::rng_for(7, 20);
         let pairs = generate_pairs(&arena, spec, &rules, &mut rng).unwrap();
         assert_eq!(pairs.len(), 5);
         for p in &pairs {
@@ -408,45 +288,7 @@ mod tests {
             assert!(arena.clearance(a) >= 0.03 && arena.clearance(b) >= 0.03);
             assert!((a - b).norm() >= 0.4 * 1.28);
         }
-        let again = generate_pairs(
-            &arena,
-            spec,
-            &rules,
-            &mut crate::khepera::sim::rng_for(7, 20),
-        )
-        .unwrap();
+        let again = generate_pairs(&arena, spec, &rules, &mut crate::rng::rng_for(7, 20)).unwrap();
         assert_eq!(pairs, again);
-    }
-
-    #[test]
-    fn rows_round_trip_with_empty_route_columns() {
-        let dir = tempfile::tempdir().unwrap();
-        let rows = vec![
-            ResultRow {
-                method: "bayes".into(),
-                seed: 1,
-                sum_len_m: Some(1.5),
-                sum_alpha_d: Some(2.0),
-                fitness: 0.8,
-                augmented_occupancy: 10.0,
-            },
-            ResultRow {
-                method: "fuzzy-dombi".into(),
-                seed: 1,
-                sum_len_m: None,
-                sum_alpha_d: None,
-                fitness: 0.7,
-                augmented_occupancy: 11.0,
-            },
-        ];
-        let p = dir.path().join("t.csv");
-        write_rows(&p, &rows).unwrap();
-        let text = std::fs::read_to_string(&p).unwrap();
-        assert!(
-            text.starts_with("method,seed,sum_len_m,sum_alpha_d,fitness,augmented_occupancy\n"),
-            "{text}"
-        );
-        assert!(text.contains("fuzzy-dombi,1,,,0.7,11.0"), "{text}");
-        assert_eq!(read_rows(&p).unwrap(), rows);
     }
 }

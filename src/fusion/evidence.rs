@@ -9,8 +9,10 @@ use serde::{Deserialize, Serialize};
 use super::pinfo::{FusionError, Rule};
 
 /// Saturation bounds of a cell, given as **probabilities** and converted to
-/// measure bounds per rule, so every rule saturates at the same P.
+/// measure bounds per rule, so every rule saturates at the same P. In
+/// configs it is the pair `[lo, hi]`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "[f64; 2]", into = "[f64; 2]")]
 pub struct Clamp {
     pub lo: f64,
     pub hi: f64,
@@ -31,19 +33,24 @@ pub const DEFAULT_CLAMP: Clamp = Clamp {
 impl Clamp {
     /// A validated clamp: `0 ≤ lo < hi ≤ 1`.
     pub fn new(lo: f64, hi: f64) -> Result<Clamp, FusionError> {
-        if !(0.0..=1.0).contains(&lo) {
-            return Err(FusionError::InvalidProbability {
-                index: 0,
-                value: lo,
-            });
+        if (0.0..=1.0).contains(&lo) && (0.0..=1.0).contains(&hi) && lo < hi {
+            Ok(Clamp { lo, hi })
+        } else {
+            Err(FusionError::InvalidClamp { lo, hi })
         }
-        if !(0.0..=1.0).contains(&hi) || hi <= lo {
-            return Err(FusionError::InvalidProbability {
-                index: 1,
-                value: hi,
-            });
-        }
-        Ok(Clamp { lo, hi })
+    }
+}
+
+impl TryFrom<[f64; 2]> for Clamp {
+    type Error = FusionError;
+    fn try_from([lo, hi]: [f64; 2]) -> Result<Clamp, FusionError> {
+        Clamp::new(lo, hi)
+    }
+}
+
+impl From<Clamp> for [f64; 2] {
+    fn from(c: Clamp) -> [f64; 2] {
+        [c.lo, c.hi]
     }
 }
 

@@ -6,9 +6,7 @@
 //! - [`evidence`]: the map layer, one summed measure per cell, read on demand.
 //! - [`fuzzy`]: fuzzy O/E sets with the MAX or Dombi union, mixed by eq. (33).
 //! - [`dempster`]: Dempster–Shafer masses on {occ, emp, Θ}, mixed by eq. (33).
-//! - [`cli`]: the `fuse` command's logic.
 
-pub mod cli;
 pub mod dempster;
 pub mod evidence;
 pub mod fuzzy;

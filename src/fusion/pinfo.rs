@@ -49,13 +49,18 @@ pub enum FusionError {
     /// Dempster's rule with conflict K = 1.
     #[error("total conflict (K = 1): the two mass functions cannot be combined")]
     TotalConflict,
+    /// Saturation bounds out of order or outside [0, 1].
+    #[error("clamp [{lo}, {hi}] is not a pair of probabilities with lo < hi (expected [lo, hi], 0 <= lo < hi <= 1)")]
+    InvalidClamp { lo: f64, hi: f64 },
     /// JSON output failed.
     #[error("JSON serialisation failed: {0}")]
     Json(String),
 }
 
-/// A fusion rule: the function `J` of eq. (12), or Bayes with a prior.
+/// A fusion rule: the function `J` of eq. (12), or Bayes with a prior. In
+/// configs it is its name ([`Rule::parse`], [`Rule::name`]).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "String", into = "String")]
 pub enum Rule {
     /// J1 = −ln P with an optional prior `P[OCC]` (eq. 5/6); `J1 == Bayes { prior: 0.5 }`.
     Bayes { prior: f64 },
@@ -71,6 +76,32 @@ pub enum Rule {
     J6,
     /// J(P) = P^−q for any q > 0 (the paper's remark on J3/J4).
     Pow(f64),
+}
+
+impl TryFrom<String> for Rule {
+    type Error = FusionError;
+    fn try_from(s: String) -> Result<Rule, FusionError> {
+        Rule::parse(&s)
+    }
+}
+
+impl From<Rule> for String {
+    fn from(r: Rule) -> String {
+        r.name()
+    }
+}
+
+impl std::str::FromStr for Rule {
+    type Err = FusionError;
+    fn from_str(s: &str) -> Result<Rule, FusionError> {
+        Rule::parse(s)
+    }
+}
+
+impl From<FusionError> for crate::error::Error {
+    fn from(e: FusionError) -> Self {
+        crate::error::Error::invalid(e.to_string())
+    }
 }
 
 /// The four rules of the paper's Khepera maps (Table 2): Bayes, J2, J5, J6.

@@ -88,3 +88,41 @@ impl Default for RobotParams {
         }
     }
 }
+
+/// Parses `X,Y,THETA_DEG` (metres, degrees CCW from +x).
+pub fn parse_pose(s: &str) -> crate::Result<Pose> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let nums: Option<Vec<f64>> = parts
+        .iter()
+        .map(|p| p.parse::<f64>().ok().filter(|v| v.is_finite()))
+        .collect();
+    match nums.as_deref() {
+        Some([x, y, t]) => Ok(Pose::new(*x, *y, t.to_radians())),
+        _ => Err(crate::Error::invalid(format!(
+            "pose `{s}`: expected X,Y,THETA_DEG (three finite numbers)"
+        ))),
+    }
+}
+
+/// Reads poses from a CSV with columns x,y,theta_deg (optional header).
+pub fn read_pose_file(path: &std::path::Path) -> crate::Result<Vec<Pose>> {
+    let text = crate::io::read_string(path)?;
+    let mut poses = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        match parse_pose(line) {
+            Ok(p) => poses.push(p),
+            Err(_) if i == 0 && line.chars().any(|c| c.is_ascii_alphabetic()) => {} // header
+            Err(_) => {
+                return Err(crate::Error::format(
+                    path,
+                    format!("line {}: expected x,y,theta_deg, got `{line}`", i + 1),
+                ));
+            }
+        }
+    }
+    Ok(poses)
+}

@@ -8,24 +8,10 @@ use super::ir::IrSensors;
 use super::{IrReading, Pose, BODY_RADIUS};
 use crate::arena::Arena;
 use crate::error::{Error, Result};
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-/// Independent random streams, so changing one part of the simulation does
-/// not shift the random numbers of the others.
-pub mod stream {
-    pub const START: u64 = 1;
-    pub const SENSOR_NOISE: u64 = 2;
-    pub const SLIP: u64 = 3;
-    pub const WANDER: u64 = 4;
-}
-
-/// A seeded ChaCha8 generator on one of the [`stream`]s.
-pub fn rng_for(seed: u64, stream: u64) -> ChaCha8Rng {
-    let mut r = ChaCha8Rng::seed_from_u64(seed);
-    r.set_stream(stream);
-    r
-}
+pub use crate::rng::{rng_for, stream};
 
 /// A uniformly random pose whose body keeps `clearance` metres from every
 /// surface (rejection sampling; fails clearly if the arena has no room).

@@ -38,15 +38,7 @@ impl InverseSensorModel {
         }
         let meta_path = dir.join(METADATA_FILE);
         let metadata: ModelMetadata = io::read_json(&meta_path)?;
-        if metadata.format_version != METADATA_VERSION {
-            return Err(Error::format(
-                &meta_path,
-                format!(
-                    "format_version {} is not supported (expected {METADATA_VERSION})",
-                    metadata.format_version
-                ),
-            ));
-        }
+        io::check_version(&meta_path, metadata.format_version, METADATA_VERSION)?;
         metadata
             .layout
             .check()
@@ -160,6 +152,19 @@ impl InverseSensorModel {
     }
 }
 
+/// Local maps as CSV `reading,x,y,p`: readings numbered from 1 in input
+/// order, cell centres `cells` (robot frame, metres, x forward, y left) and
+/// each reading's P(occupied) in `maps`.
+pub fn local_maps_csv(cells: &[Vec2], maps: &[Vec<f64>]) -> String {
+    let mut out = String::from("reading,x,y,p\n");
+    for (k, p) in maps.iter().enumerate() {
+        for (c, v) in cells.iter().zip(p) {
+            out.push_str(&format!("{},{:.4},{:.4},{v:.5}\n", k + 1, c.x, c.y));
+        }
+    }
+    out
+}
+
 /// Parses one reading: 8 integers 0..=1023 separated by commas and/or spaces.
 pub fn parse_reading(s: &str) -> std::result::Result<IrReading, String> {
     let parts: Vec<&str> = s
@@ -208,52 +213,6 @@ pub fn read_readings(path: &Path) -> Result<Vec<IrReading>> {
             path,
             "no readings (expected lines of 8 integers 0..=1023)",
         ));
-    }
-    Ok(out)
-}
-
-/// `irmodel local-map`: the local map of each reading as CSV
-/// `reading,x,y,p` (readings numbered from 1 in input order; x, y in metres
-/// in the robot frame, x forward, y left), optionally drawn to `png`.
-pub fn local_map_command(
-    model_dir: &Path,
-    ir: Option<&str>,
-    ir_file: Option<&Path>,
-    png: Option<&Path>,
-) -> Result<String> {
-    let readings = match (ir, ir_file) {
-        (Some(s), None) => {
-            vec![parse_reading(s).map_err(|m| Error::invalid(format!("--ir: {m}")))?]
-        }
-        (None, Some(f)) => read_readings(f)?,
-        (Some(_), Some(_)) => {
-            return Err(Error::invalid("give either --ir or --ir-file, not both"))
-        }
-        (None, None) => {
-            return Err(Error::invalid(
-                "no reading: give --ir R0,…,R7 or --ir-file FILE",
-            ))
-        }
-    };
-    let model = InverseSensorModel::load(model_dir)?;
-    let cells = model.spec().cells();
-    let mut out = String::from("reading,x,y,p\n");
-    let mut maps = Vec::with_capacity(readings.len());
-    for (k, r) in readings.iter().enumerate() {
-        let p = model.predict(r, &cells);
-        for (c, v) in cells.iter().zip(&p) {
-            out.push_str(&format!("{},{:.4},{:.4},{v:.5}\n", k + 1, c.x, c.y));
-        }
-        let label = r
-            .iter()
-            .map(|v| v.to_string())
-            .collect::<Vec<_>>()
-            .join(",");
-        maps.push((format!("reading {}: {label}", k + 1), p));
-    }
-    if let Some(path) = png {
-        crate::plot::local_maps::plot_predicted_local_maps(&model.spec(), &cells, &maps, path)?;
-        eprintln!("wrote {}", path.display());
     }
     Ok(out)
 }

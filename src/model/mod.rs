@@ -7,21 +7,21 @@
 //! [`inference`] (loading a folder, batched prediction).
 //!
 //! A model folder holds `model.bpk` (burn's burnpack file), `metadata.json`
-//! ([`ModelMetadata`]), `curve.csv` (step,block_mse) and `curve.png`.
+//! ([`ModelMetadata`]) and `curve.csv` (step,block_mse); the `train`
+//! command adds `curve.png`.
 
 pub mod inference;
 pub mod local;
 pub mod network;
 pub mod training;
 
-pub use inference::{local_map_command, InverseSensorModel};
+pub use inference::InverseSensorModel;
 pub use local::{features, FeatureLayout, LocalMapSpec};
-pub use training::{train, train_command, TrainConfig, TrainOutcome, ValidationMetrics};
+pub use training::{read_curve, save, train, TrainConfig, TrainOutcome, ValidationMetrics};
 
 use crate::dataset::Dataset;
 use crate::khepera::RobotParams;
 use serde::{Deserialize, Serialize};
-use std::path::Path;
 
 /// File names inside a model folder.
 pub const MODEL_FILE: &str = "model.bpk";
@@ -119,21 +119,4 @@ impl ModelMetadata {
             dataset: o.dataset.clone(),
         }
     }
-}
-
-/// Loads the model in `model_dir`; if the folder has no `metadata.json`,
-/// first trains one with the default settings on `dataset_dir` (generating
-/// the default dataset if needed), saying so on stderr.
-pub fn ensure_default_model(
-    model_dir: &Path,
-    dataset_dir: &Path,
-) -> crate::Result<InverseSensorModel> {
-    if !model_dir.join(METADATA_FILE).exists() {
-        eprintln!(
-            "{}: no trained model, training the default one (as `irmodel train` would)",
-            model_dir.display()
-        );
-        train_command(dataset_dir, model_dir, &TrainConfig::default())?;
-    }
-    InverseSensorModel::load(model_dir)
 }

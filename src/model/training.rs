@@ -11,40 +11,33 @@
 //! Some dataset points (all their rotations) are held out: the validation
 //! metrics are computed on every cell of every held-out pose.
 //!
-//! Random streams (all seeded from `seed`): [`stream::SPLIT`] picks the
-//! held-out points, [`stream::STEPS`] the training samples,
-//! [`stream::BLOCKS`] the MSE blocks; `device.seed(seed)` draws the initial
-//! weights. Same seed and dataset ⇒ the same weights.
+//! Random streams (all seeded from `seed`, see [`crate::rng::stream`]):
+//! `TRAIN_SPLIT` picks the held-out points, `TRAIN_STEPS` the training
+//! samples, `TRAIN_BLOCKS` the MSE blocks; `device.seed(seed)` draws the
+//! initial weights. Same seed and dataset ⇒ the same weights.
 
 #![allow(deprecated)] // burn 0.22 deprecates the NdArray device, the backend this crate enables.
 
 use super::local::{position_features, reading_features, LocalMapSpec, N_INPUTS};
 use super::network::{predict_rows, training_device, InverseSensorNet};
-use super::{DatasetInfo, ModelMetadata, CURVE_CSV, CURVE_PNG, METADATA_FILE, MODEL_FILE};
+use super::{DatasetInfo, ModelMetadata, CURVE_CSV, METADATA_FILE, MODEL_FILE};
 use crate::arena::Arena;
 use crate::dataset::Dataset;
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use crate::io;
-use crate::khepera::sim::rng_for;
 use crate::khepera::N_SENSORS;
+use crate::progress::Progress;
+use crate::rng::{rng_for, stream};
 use burn::optim::momentum::MomentumConfig;
 use burn::optim::{GradientsParams, SgdConfig};
 use burn::prelude::*;
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rand::seq::SliceRandom;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
-
-/// Random streams of a training run.
-pub mod stream {
-    pub const SPLIT: u64 = 30;
-    pub const STEPS: u64 = 31;
-    pub const BLOCKS: u64 = 32;
-}
 
 /// Training settings.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -68,13 +61,6 @@ pub struct TrainConfig {
     pub seed: u64,
     /// Fraction of dataset points held out for validation. Default 0.13 (10 of 78).
     pub validation_fraction: f64,
-    /// Draw a progress bar on stderr.
-    #[serde(skip, default = "yes")]
-    pub progress: bool,
-}
-
-fn yes() -> bool {
-    true
 }
 
 impl Default for TrainConfig {
@@ -88,37 +74,40 @@ impl Default for TrainConfig {
             max_steps: 3_000_000,
             seed: 1,
             validation_fraction: 0.13,
-            progress: true,
         }
     }
 }
 
 impl TrainConfig {
-    /// Checks every setting's range.
+    /// Checks every setting's range; errors name the field.
     pub fn validate(&self) -> Result<()> {
         self.spec.validate()?;
-        let bad = |what: &str, v: String| Err(Error::invalid(format!("{what}: {v}")));
+        let bad = |field: &str, what: &str, v: String| {
+            Err(Error::field(field, format!("{what}, got {v}")))
+        };
         if !(self.learning_rate.is_finite() && self.learning_rate > 0.0) {
             return bad(
-                "--lr must be a positive number",
+                "learning_rate",
+                "must be a positive number",
                 self.learning_rate.to_string(),
             );
         }
         if !(self.momentum.is_finite() && (0.0..1.0).contains(&self.momentum)) {
-            return bad("--momentum must be in [0, 1)", self.momentum.to_string());
+            return bad("momentum", "must be in [0, 1)", self.momentum.to_string());
         }
         if self.block == 0 {
-            return bad("--block must be at least 1", "0".into());
+            return bad("block", "must be at least 1", "0".into());
         }
         if !(self.target_mse.is_finite() && self.target_mse >= 0.0) {
-            return bad("--target-mse must be ≥ 0", self.target_mse.to_string());
+            return bad("target_mse", "must be ≥ 0", self.target_mse.to_string());
         }
         if self.max_steps == 0 {
-            return bad("--max-steps must be at least 1", "0".into());
+            return bad("max_steps", "must be at least 1", "0".into());
         }
         if !(0.0..1.0).contains(&self.validation_fraction) {
             return bad(
-                "the validation fraction must be in [0, 1)",
+                "validation_fraction",
+                "must be in [0, 1)",
                 self.validation_fraction.to_string(),
             );
         }
@@ -236,7 +225,7 @@ fn split(dataset: &Dataset, config: &TrainConfig) -> (Vec<usize>, Vec<usize>, Ve
         n_val = n_val.max(1);
     }
     n_val = n_val.min(n.saturating_sub(1));
-    points.shuffle(&mut rng_for(config.seed, stream::SPLIT));
+    points.shuffle(&mut rng_for(config.seed, stream::TRAIN_SPLIT));
     let mut held: Vec<usize> = points[..n_val].to_vec();
     held.sort_unstable();
     let (mut train, mut val) = (Vec::new(), Vec::new());
@@ -322,22 +311,14 @@ fn validation_metrics(
     }
 }
 
-fn progress_bar(config: &TrainConfig) -> ProgressBar {
-    if !config.progress {
-        return ProgressBar::hidden();
-    }
-    let pb =
-        ProgressBar::with_draw_target(Some(config.max_steps as u64), ProgressDrawTarget::stderr());
-    let style = ProgressStyle::with_template(
-        "training {bar:30} {human_pos}/{human_len} steps, {per_sec}, {msg} [{elapsed}]",
-    )
-    .unwrap_or_else(|_| ProgressStyle::default_bar());
-    pb.set_style(style);
-    pb
-}
-
-/// Trains the network on `dataset` (whose true local maps come from `arena`).
-pub fn train(dataset: &Dataset, arena: &Arena, config: &TrainConfig) -> Result<TrainOutcome> {
+/// Trains the network on `dataset` (whose true local maps come from
+/// `arena`), reporting steps and block MSEs to `progress`.
+pub fn train(
+    dataset: &Dataset,
+    arena: &Arena,
+    config: &TrainConfig,
+    progress: &dyn Progress,
+) -> Result<TrainOutcome> {
     config.validate()?;
     let spec = config.spec;
     let cells = spec.cells();
@@ -365,11 +346,11 @@ pub fn train(dataset: &Dataset, arena: &Arena, config: &TrainConfig) -> Result<T
             .with_dampening(0.0)
     });
     let mut optim = SgdConfig::new().with_momentum(momentum).init();
-    let mut step_rng = rng_for(config.seed, stream::STEPS);
-    let mut block_rng = rng_for(config.seed, stream::BLOCKS);
+    let mut step_rng = rng_for(config.seed, stream::TRAIN_STEPS);
+    let mut block_rng = rng_for(config.seed, stream::TRAIN_BLOCKS);
     let plain = super::network::inference_device();
 
-    let pb = progress_bar(config);
+    progress.start(config.max_steps as u64, "training");
     let start = Instant::now();
     let mut curve = Vec::new();
     let mut row = Vec::with_capacity(N_INPUTS);
@@ -386,7 +367,7 @@ pub fn train(dataset: &Dataset, arena: &Arena, config: &TrainConfig) -> Result<T
         model = optim.step(config.learning_rate, model, grads);
         steps += 1;
         if steps % 1000 == 0 {
-            pb.set_position(steps as u64);
+            progress.advance(1000);
         }
         if steps % config.block == 0 || steps == config.max_steps {
             let mse = block_mse(
@@ -398,7 +379,7 @@ pub fn train(dataset: &Dataset, arena: &Arena, config: &TrainConfig) -> Result<T
                 &plain,
             );
             curve.push((steps, mse));
-            pb.set_message(format!("block MSE {mse:.4}"));
+            progress.message(&format!("block MSE {mse:.4}"));
             if mse <= config.target_mse {
                 reached = true;
                 break;
@@ -406,7 +387,7 @@ pub fn train(dataset: &Dataset, arena: &Arena, config: &TrainConfig) -> Result<T
         }
     }
     let seconds = start.elapsed().as_secs_f64();
-    pb.finish_and_clear();
+    progress.finish();
 
     let model = model.valid();
     let validation = (!val_pool.is_empty())
@@ -426,9 +407,9 @@ pub fn train(dataset: &Dataset, arena: &Arena, config: &TrainConfig) -> Result<T
     })
 }
 
-/// Writes a model folder: `model.bpk` (burn), `curve.csv`, `curve.png` and,
-/// last, `metadata.json` (so a folder with metadata is complete). Every
-/// file is written to a temporary name and renamed.
+/// Writes a model folder: `model.bpk` (burn), `curve.csv` and, last,
+/// `metadata.json` (so a folder with metadata is complete). Every file is
+/// written to a temporary name and renamed.
 pub fn save(outcome: &TrainOutcome, dir: &Path) -> Result<ModelMetadata> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let model_path = dir.join(MODEL_FILE);
@@ -448,35 +429,29 @@ pub fn save(outcome: &TrainOutcome, dir: &Path) -> Result<ModelMetadata> {
         csv.push_str(&format!("{s},{m:.6}\n"));
     }
     io::write_string(&dir.join(CURVE_CSV), &csv)?;
-    crate::plot::training::plot_training_curve(
-        &outcome.curve,
-        outcome.config.target_mse,
-        &dir.join(CURVE_PNG),
-    )?;
 
     let metadata = ModelMetadata::new(outcome, io::file_sha256(&model_path)?);
     io::write_json(&dir.join(METADATA_FILE), &metadata)?;
     Ok(metadata)
 }
 
-/// `irmodel train`: loads the dataset (generating the default one if it is
-/// missing) and the arena its manifest names, trains, and saves to `out`.
-pub fn train_command(dataset_dir: &Path, out: &Path, config: &TrainConfig) -> Result<TrainOutcome> {
-    config.validate()?;
-    let dataset = crate::commands::dataset_or_default(dataset_dir)?;
-    let arena = Arena::load(&dataset.manifest.arena)?;
-    if arena.name != dataset.manifest.arena_name {
-        return Err(Error::format(
-            dataset_dir.join("manifest.json"),
-            format!(
-                "arena `{}` is now named `{}`, but the dataset was made in `{}`",
-                dataset.manifest.arena, arena.name, dataset.manifest.arena_name
-            ),
+/// Reads the `(step, block MSE)` curve of a model folder's `curve.csv`.
+pub fn read_curve(dir: &Path) -> Result<Vec<(usize, f64)>> {
+    let csv_path = dir.join(CURVE_CSV);
+    let text = io::read_string(&csv_path)?;
+    let mut curve = Vec::new();
+    for (i, line) in text.lines().enumerate().skip(1) {
+        let bad = || {
+            Error::format(
+                &csv_path,
+                format!("line {}: expected step,block_mse, got `{line}`", i + 1),
+            )
+        };
+        let (s, m) = line.split_once(',').ok_or_else(bad)?;
+        curve.push((
+            s.trim().parse().map_err(|_| bad())?,
+            m.trim().parse().map_err(|_| bad())?,
         ));
     }
-    let outcome = train(&dataset, &arena, config)?;
-    save(&outcome, out)?;
-    eprint!("{}", outcome.summary());
-    eprintln!("wrote {}", out.display());
-    Ok(outcome)
+    Ok(curve)
 }

@@ -98,13 +98,7 @@ pub fn plot_arena(arena: &Arena, points: &[Vec2], path: &Path) -> crate::Result<
                     .iter()
                     .map(|p| Circle::new((p.x, p.y), 2, PALETTE[1].filled())),
             )?;
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .label_font(font(13))
-                .background_style(WHITE.mix(0.8))
-                .border_style(BLACK)
-                .draw()?;
+            super::draw_legend(&mut chart, SeriesLabelPosition::UpperRight)?;
         }
         Ok(())
     })

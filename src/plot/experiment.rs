@@ -1,7 +1,7 @@
 //! Comparison plots of the experiments: Σ Len against Σ α_d, one point per
 //! method and seed, so the trade-off between short and safe routes shows.
 
-use super::{font, render_png, Canvas, PALETTE};
+use super::{render_png, Canvas, PALETTE};
 use crate::experiment::ResultRow;
 use plotters::prelude::*;
 use std::path::Path;
@@ -30,17 +30,13 @@ pub fn plot_length_vs_safety(rows: &[ResultRow], title: &str, path: &Path) -> cr
     };
     let (xr, yr) = (span(|p| p.1), span(|p| p.2));
     render_png(path, 800, 600, |root: &Canvas| {
-        let mut c = ChartBuilder::on(root)
-            .caption(title, font(18))
-            .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(xr, yr)?;
-        c.configure_mesh()
-            .x_desc("Σ Len over the routes (m)")
-            .y_desc("Σ α_d (lower is safer)")
-            .label_style(font(12))
-            .draw()?;
+        let mut c = super::xy_chart(
+            root,
+            title,
+            xr,
+            yr,
+            ("Σ Len over the routes (m)", "Σ α_d (lower is safer)"),
+        )?;
         for (i, m) in methods.iter().enumerate() {
             let color = PALETTE[i % PALETTE.len()];
             c.draw_series(
@@ -51,11 +47,7 @@ pub fn plot_length_vs_safety(rows: &[ResultRow], title: &str, path: &Path) -> cr
             .label(m.to_string())
             .legend(move |(x, y)| Circle::new((x, y), 5, color.filled()));
         }
-        c.configure_series_labels()
-            .label_font(font(13))
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()?;
+        super::draw_legend(&mut c, SeriesLabelPosition::MiddleRight)?;
         Ok(())
     })
 }

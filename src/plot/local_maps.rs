@@ -6,15 +6,11 @@
 
 use super::{font, grey, render_png, Canvas};
 use crate::arena::Arena;
-use crate::dataset::DISTANCE_BANDS_MM;
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
-use crate::khepera::ir::IrSensors;
-use crate::khepera::sim::rng_for;
 use crate::khepera::{IrReading, Pose, BODY_RADIUS};
 use crate::model::{InverseSensorModel, LocalMapSpec};
 use plotters::prelude::*;
-use rand::Rng;
 use std::path::Path;
 
 const PANEL_W: u32 = 260;
@@ -187,80 +183,4 @@ pub fn plot_predicted_local_maps(
     grid_png(path, &title, maps.len(), 4, |k, area| {
         draw_panel(area, &maps[k].0, spec, cells, &maps[k].1, 0.0)
     })
-}
-
-/// `n` random test poses near the obstacles of `arena` (body edge 2–45 mm
-/// from a surface, spread over the dataset's distance bands, the nearest
-/// surface an obstacle when there is one), each at least 10 mm from every
-/// dataset point, with random headings.
-pub fn choose_test_poses<R: Rng>(
-    arena: &Arena,
-    dataset_points: &[[f64; 2]],
-    n: usize,
-    rng: &mut R,
-) -> Result<Vec<Pose>> {
-    let mut poses = Vec::with_capacity(n);
-    let mut tries = 0usize;
-    while poses.len() < n {
-        tries += 1;
-        if tries > 2_000_000 {
-            return Err(Error::invalid(format!(
-                "arena `{}`: found no room for {n} test poses near its surfaces",
-                arena.name
-            )));
-        }
-        let p = Vec2::new(
-            rng.random::<f64>() * arena.size[0],
-            rng.random::<f64>() * arena.size[1],
-        );
-        if arena.is_occupied(p) {
-            continue;
-        }
-        let (lo, hi) = DISTANCE_BANDS_MM[poses.len() % DISTANCE_BANDS_MM.len()];
-        let edge_mm = (arena.clearance(p) - BODY_RADIUS) * 1000.0;
-        if !(edge_mm >= lo && edge_mm < hi) {
-            continue;
-        }
-        let walls =
-            p.x.min(p.y)
-                .min(arena.size[0] - p.x)
-                .min(arena.size[1] - p.y);
-        if !arena.obstacles.is_empty() && arena.clearance(p) >= walls {
-            continue;
-        }
-        if dataset_points
-            .iter()
-            .any(|q| (Vec2::new(q[0], q[1]) - p).norm() < 0.010)
-        {
-            continue;
-        }
-        let theta = (rng.random::<f64>() * 2.0 - 1.0) * std::f64::consts::PI;
-        poses.push(Pose::new(p.x, p.y, theta));
-    }
-    Ok(poses)
-}
-
-/// `irmodel plot local-maps`: ten test positions in the model's training
-/// arena (not dataset points), read with the training set's IR model (and
-/// noise, if it had noise), drawn as [`plot_local_maps`].
-pub fn local_maps_command(model_dir: &Path, out: &Path, seed: u64) -> Result<()> {
-    let model = InverseSensorModel::load(model_dir)?;
-    let info = &model.metadata().dataset;
-    let arena = Arena::load(&info.arena)?;
-    let poses = choose_test_poses(&arena, &info.points, 10, &mut rng_for(seed, 40))?;
-    let sensors = IrSensors::new(info.robot.ir.clone());
-    let mut noise = rng_for(seed, crate::khepera::sim::stream::SENSOR_NOISE);
-    let readings: Vec<IrReading> = poses
-        .iter()
-        .map(|p| {
-            if info.noise {
-                sensors.read(&arena, p, Some(&mut noise))
-            } else {
-                sensors.read::<rand_chacha::ChaCha8Rng>(&arena, p, None)
-            }
-        })
-        .collect();
-    plot_local_maps(&model, &arena, &poses, &readings, out)?;
-    eprintln!("wrote {}", out.display());
-    Ok(())
 }

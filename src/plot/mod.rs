@@ -11,6 +11,7 @@ pub mod pinfo;
 pub mod training;
 
 use crate::error::{Error, Result};
+use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
 use std::path::Path;
@@ -56,6 +57,59 @@ where
 
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
     Error::format(path, format!("cannot draw the plot: {e}"))
+}
+
+/// What the drawing closures of [`render_png`] return.
+pub type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
+
+/// A chart with linear f64 axes on a canvas.
+pub type XyChart<'a, 'b> = ChartContext<
+    'a,
+    BitMapBackend<'b>,
+    Cartesian2d<plotters::coord::types::RangedCoordf64, plotters::coord::types::RangedCoordf64>,
+>;
+
+/// A captioned chart over `x` × `y` on `area`, its mesh drawn with the axis
+/// descriptions `desc` = (x, y).
+pub fn xy_chart<'a, 'b>(
+    area: &'a Canvas<'b>,
+    caption: &str,
+    x: std::ops::Range<f64>,
+    y: std::ops::Range<f64>,
+    desc: (&str, &str),
+) -> std::result::Result<XyChart<'a, 'b>, Box<dyn std::error::Error>> {
+    let mut c = ChartBuilder::on(area)
+        .caption(caption, font(17))
+        .margin(10)
+        .x_label_area_size(35)
+        .y_label_area_size(55)
+        .build_cartesian_2d(x, y)?;
+    c.configure_mesh()
+        .x_desc(desc.0)
+        .y_desc(desc.1)
+        .label_style(font(12))
+        .draw()?;
+    Ok(c)
+}
+
+/// Draws the series legend of `chart` at `position` (white box, black border).
+pub fn draw_legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+) -> DrawResult
+where
+    DB: DrawingBackend + 'a,
+    DB::ErrorType: 'static,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(position)
+        .label_font(font(12))
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()?;
+    Ok(())
 }
 
 /// A text style in the embedded font.

@@ -43,12 +43,7 @@ where
         .label(label(*rule))
         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 15, y)], color.stroke_width(2)));
     }
-    c.configure_series_labels()
-        .position(legend)
-        .label_font(font(12))
-        .background_style(WHITE.mix(0.8))
-        .border_style(BLACK)
-        .draw()?;
+    super::draw_legend(c, legend)?;
     Ok(())
 }
 
@@ -77,17 +72,13 @@ pub fn plot_pinfo(path: &Path) -> crate::Result<()> {
             SeriesLabelPosition::UpperLeft,
         )?;
 
-        let mut c = ChartBuilder::on(&panels[1])
-            .caption("two equal inputs: P ⊕ P", font(17))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(55)
-            .build_cartesian_2d(0.5..1.0, 0.5..1.0)?;
-        c.configure_mesh()
-            .x_desc("P1 = P2")
-            .y_desc("fused P")
-            .label_style(font(12))
-            .draw()?;
+        let mut c = super::xy_chart(
+            &panels[1],
+            "two equal inputs: P ⊕ P",
+            0.5..1.0,
+            0.5..1.0,
+            ("P1 = P2", "fused P"),
+        )?;
         c.draw_series(LineSeries::new(
             vec![(0.5, 0.5), (1.0, 1.0)],
             BLACK.mix(0.4),
@@ -101,17 +92,13 @@ pub fn plot_pinfo(path: &Path) -> crate::Result<()> {
             SeriesLabelPosition::LowerRight,
         )?;
 
-        let mut c = ChartBuilder::on(&panels[2])
-            .caption("a confident 0.9 against a dissenter: 0.9 ⊕ P2", font(17))
-            .margin(10)
-            .x_label_area_size(35)
-            .y_label_area_size(55)
-            .build_cartesian_2d(0.0..0.5, 0.0..1.0)?;
-        c.configure_mesh()
-            .x_desc("P2")
-            .y_desc("fused P")
-            .label_style(font(12))
-            .draw()?;
+        let mut c = super::xy_chart(
+            &panels[2],
+            "a confident 0.9 against a dissenter: 0.9 ⊕ P2",
+            0.0..0.5,
+            0.0..1.0,
+            ("P2", "fused P"),
+        )?;
         draw_rules(
             &mut c,
             grid(200, 0.001, 0.5),

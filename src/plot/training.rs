@@ -3,7 +3,7 @@
 //! the stopping target (paper Sec. 4: 0.03).
 
 use super::{font, render_png, Canvas, PALETTE};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use plotters::prelude::*;
 use std::path::Path;
 
@@ -55,37 +55,7 @@ pub fn plot_training_curve(curve: &[(usize, f64)], target: f64, path: &Path) -> 
                     PathElement::new(vec![(x, y), (x + 15, y)], PALETTE[1].stroke_width(2))
                 });
         }
-        c.configure_series_labels()
-            .label_font(font(12))
-            .background_style(WHITE.mix(0.8))
-            .border_style(BLACK)
-            .draw()?;
+        super::draw_legend(&mut c, SeriesLabelPosition::MiddleRight)?;
         Ok(())
     })
-}
-
-/// `irmodel plot training`: redraws a model folder's `curve.png` (or `out`)
-/// from its `curve.csv` and the target in `metadata.json`.
-pub fn plot_training_command(model_dir: &Path, out: &Path) -> Result<()> {
-    let meta: crate::model::ModelMetadata =
-        crate::io::read_json(&model_dir.join(crate::model::METADATA_FILE))?;
-    let csv_path = model_dir.join(crate::model::CURVE_CSV);
-    let text = crate::io::read_string(&csv_path)?;
-    let mut curve = Vec::new();
-    for (i, line) in text.lines().enumerate().skip(1) {
-        let bad = || {
-            Error::format(
-                &csv_path,
-                format!("line {}: expected step,block_mse, got `{line}`", i + 1),
-            )
-        };
-        let (s, m) = line.split_once(',').ok_or_else(bad)?;
-        curve.push((
-            s.trim().parse().map_err(|_| bad())?,
-            m.trim().parse().map_err(|_| bad())?,
-        ));
-    }
-    plot_training_curve(&curve, meta.training.target_mse, out)?;
-    eprintln!("wrote {}", out.display());
-    Ok(())
 }

@@ -97,52 +97,46 @@ impl SonarConfig {
     }
 
     /// Checks ranges; the message names the offending field.
-    pub fn validate(&self) -> std::result::Result<(), String> {
+    pub fn validate(&self) -> crate::Result<()> {
         let positive = |name: &str, v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(())
             } else {
-                Err(format!("`{name}` must be > 0, got {v}"))
+                Err(crate::Error::field(name, format!("must be > 0, got {v}")))
             }
         };
         positive("robot_radius_m", self.robot_radius_m)?;
         positive("max_range_m", self.max_range_m)?;
         if self.sensors == 0 {
-            return Err("`sensors` must be at least 1".into());
+            return Err(crate::Error::field("sensors", "must be at least 1"));
         }
         if self.rays_per_beam == 0 {
-            return Err("`rays_per_beam` must be at least 1".into());
+            return Err(crate::Error::field("rays_per_beam", "must be at least 1"));
         }
         if !(self.beam_half_angle_deg >= 0.0 && self.beam_half_angle_deg < 90.0) {
-            return Err(format!(
-                "`beam_half_angle_deg` must be in [0, 90), got {}",
-                self.beam_half_angle_deg
+            return Err(crate::Error::field(
+                "beam_half_angle_deg",
+                format!("must be in [0, 90), got {}", self.beam_half_angle_deg),
             ));
         }
         if !(self.min_range_m >= 0.0 && self.min_range_m < self.max_range_m) {
-            return Err(format!(
-                "`min_range_m` must be in [0, max_range_m), got {}",
-                self.min_range_m
+            return Err(crate::Error::field(
+                "min_range_m",
+                format!("must be in [0, max_range_m), got {}", self.min_range_m),
             ));
         }
-        for (name, v) in [
-            ("noise_rel", self.noise_rel),
-            ("noise_abs_m", self.noise_abs_m),
-        ] {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("`{name}` must be >= 0, got {v}"));
-            }
-        }
+        crate::error::require_non_negative("noise_rel", self.noise_rel)?;
+        crate::error::require_non_negative("noise_abs_m", self.noise_abs_m)?;
         if !(0.0..=90.0).contains(&self.specular_angle_deg) {
-            return Err(format!(
-                "`specular_angle_deg` must be in [0, 90], got {}",
-                self.specular_angle_deg
+            return Err(crate::Error::field(
+                "specular_angle_deg",
+                format!("must be in [0, 90], got {}", self.specular_angle_deg),
             ));
         }
         if !(0.0..=1.0).contains(&self.specular_miss_prob) {
-            return Err(format!(
-                "`specular_miss_prob` must be in [0, 1], got {}",
-                self.specular_miss_prob
+            return Err(crate::Error::field(
+                "specular_miss_prob",
+                format!("must be in [0, 1], got {}", self.specular_miss_prob),
             ));
         }
         Ok(())
@@ -161,9 +155,7 @@ pub struct SonarRing {
 impl SonarRing {
     /// A ring; errors name the invalid field.
     pub fn new(config: SonarConfig) -> Result<SonarRing> {
-        config
-            .validate()
-            .map_err(|e| Error::invalid(format!("sonar: {e}")))?;
+        config.validate().map_err(|e| e.within("sonar"))?;
         let half = config.beam_half_angle_deg.to_radians();
         let n = config.rays_per_beam;
         let fan = (0..n)

@@ -90,26 +90,35 @@ impl ModelConfig {
     }
 
     /// Checks ranges; the message names the offending field.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> crate::Result<()> {
         let unit = |name: &str, v: f64| {
             if (0.0..=1.0).contains(&v) {
                 Ok(())
             } else {
-                Err(format!("`{name}` must be in [0, 1], got {v}"))
+                Err(crate::Error::field(
+                    name,
+                    format!("must be in [0, 1], got {v}"),
+                ))
             }
         };
         unit("k_e", self.k_e)?;
         unit("k_o", self.k_o)?;
         if !(self.delta_r_m.is_finite() && self.delta_r_m > 0.0) {
-            return Err(format!("`delta_r_m` must be > 0, got {}", self.delta_r_m));
+            return Err(crate::Error::field(
+                "delta_r_m",
+                format!("must be > 0, got {}", self.delta_r_m),
+            ));
         }
         if !(self.rho_v_m.is_finite() && self.rho_v_m > 0.0) {
-            return Err(format!("`rho_v_m` must be > 0, got {}", self.rho_v_m));
+            return Err(crate::Error::field(
+                "rho_v_m",
+                format!("must be > 0, got {}", self.rho_v_m),
+            ));
         }
         if !(self.theta_max_deg > 0.0 && self.theta_max_deg < 90.0) {
-            return Err(format!(
-                "`theta_max_deg` must be in (0, 90), got {}",
-                self.theta_max_deg
+            return Err(crate::Error::field(
+                "theta_max_deg",
+                format!("must be in (0, 90), got {}", self.theta_max_deg),
             ));
         }
         Ok(())

@@ -1,8 +1,31 @@
-//! The `fuse` command as a plain function: fuse a few probabilities by a rule.
+//! `irmodel fuse`: fuses a few probabilities by a rule (eq. 11/15) and
+//! prints the result, or a JSON report.
 
+use crate::error::Result;
+use crate::fusion::{FusionError, Rule};
+use clap::Args;
 use serde::Serialize;
 
-use super::pinfo::{FusionError, Rule};
+#[derive(Args)]
+pub struct FuseArgs {
+    /// Fusion rule: bayes (= j1), j2, j3, j4, j5, j6, or pow:Q for J(P) = P^-Q.
+    #[arg(long)]
+    pub rule: String,
+    /// Probabilities to fuse, each in [0, 1].
+    #[arg(required = true, num_args = 1.., value_name = "P")]
+    pub inputs: Vec<f64>,
+    /// Prior P[OCC] for Bayes (eq. 5/6); default 1/2.
+    #[arg(long)]
+    pub prior: Option<f64>,
+    /// Print rule, inputs, measure sum and result as JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+pub fn run(a: &FuseArgs) -> Result<()> {
+    println!("{}", fuse_report(&a.rule, &a.inputs, a.prior, a.json)?);
+    Ok(())
+}
 
 /// One-line JSON report of a fusion.
 #[derive(Serialize)]
@@ -24,7 +47,7 @@ pub fn fuse_report(
     inputs: &[f64],
     prior: Option<f64>,
     json: bool,
-) -> Result<String, FusionError> {
+) -> std::result::Result<String, FusionError> {
     let mut r = Rule::parse(rule)?;
     if let Some(p0) = prior {
         r = r.with_prior(p0)?;

@@ -1,0 +1,162 @@
+//! `irmodel map`: explore, sense, predict, fuse (the paper's Fig. 17);
+//! writes `map.pgm`/`map.yaml` (ROS map_server), `map.csv`, `map.png`,
+//! `trajectory.csv` and `run.json`.
+
+use super::{model_dir, model_or_default};
+use crate::arena::Arena;
+use crate::error::Result;
+use crate::fusion::Rule;
+use crate::geometry::Vec2;
+use crate::khepera::Pose;
+use crate::mapping::{MapConfig, PoseSource};
+use crate::plot::map::Overlay;
+use crate::progress::Progress;
+use clap::Args;
+use std::path::PathBuf;
+
+/// The flags of one mapping run ([`MapConfig`], whose defaults they show).
+#[derive(Args)]
+pub struct MapConfigArgs {
+    /// Sensing iterations.
+    #[arg(long, default_value_t = MapConfig::default().iterations)]
+    pub iterations: usize,
+    /// Seed of the start pose, sensor noise, wheel slip and wander.
+    #[arg(long, default_value_t = MapConfig::default().seed)]
+    pub seed: u64,
+    /// Map cell side in metres.
+    #[arg(long, allow_negative_numbers = true, default_value_t = MapConfig::default().resolution)]
+    pub resolution: f64,
+    /// Snap the dead-reckoning estimate to the true pose every K iterations (0 = never).
+    #[arg(long, default_value_t = MapConfig::default().calibrate_every)]
+    pub calibrate_every: usize,
+    /// Place local maps with the `odometry` estimate or the `truth` pose.
+    #[arg(long, default_value = "odometry")]
+    pub pose: PoseSource,
+}
+
+impl MapConfigArgs {
+    /// The run's settings (the others at their defaults).
+    pub fn config(&self) -> MapConfig {
+        MapConfig {
+            iterations: self.iterations,
+            resolution: self.resolution,
+            seed: self.seed,
+            calibrate_every: self.calibrate_every,
+            pose: self.pose,
+            ..MapConfig::default()
+        }
+    }
+}
+
+/// Flag of each [`MapConfig`] field, for error messages.
+pub const FLAGS: [(&str, &str); 3] = [
+    ("iterations", "--iterations"),
+    ("resolution", "--resolution"),
+    ("pose", "--pose"),
+];
+
+#[derive(Args)]
+pub struct MapArgs {
+    /// Fusion rule: bayes, j1–j6, pow:Q.
+    #[arg(long, default_value = "j5")]
+    pub fusion: String,
+    /// Arena to explore (built-in name, arena .toml, or a ROS map .yaml).
+    #[arg(long, default_value = "khepera-maze")]
+    pub arena: String,
+    /// Model folder [default: the built-in models/khepera-12-10-1, trained first if missing].
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    #[command(flatten)]
+    pub map: MapConfigArgs,
+    /// Output folder.
+    #[arg(long, default_value = "experiments/results/map")]
+    pub out: PathBuf,
+}
+
+/// The estimated path as polylines broken before every re-calibration
+/// (iterations K, 2K, …), where the estimate jumps to the true pose.
+fn split_at_calibrations(path: &[Pose], every: usize) -> Vec<Vec<Vec2>> {
+    let mut lines = vec![Vec::new()];
+    for (i, p) in path.iter().enumerate() {
+        if every > 0 && (i + 1) % every == 0 {
+            lines.push(Vec::new());
+        }
+        if let Some(line) = lines.last_mut() {
+            line.push(p.position());
+        }
+    }
+    lines
+}
+
+pub fn run(a: &MapArgs) -> Result<()> {
+    // Everything that can fail on user input is checked before any output is written.
+    let config = a.map.config();
+    config.validate().map_err(|e| e.for_flags(&FLAGS))?;
+    let rule = Rule::parse(&a.fusion)?;
+    let arena = Arena::load(&a.arena)?;
+    let model = model_or_default(a.model.as_deref())?;
+    let bar = super::Bar::new();
+    bar.start(config.iterations as u64, &format!("map {}", rule.name()));
+    let t0 = std::time::Instant::now();
+    let (survey, map) =
+        crate::mapping::build_map(&arena, &model, rule, &config, |_| bar.advance(1))?;
+    let seconds = t0.elapsed().as_secs_f64();
+    bar.finish();
+    let ideal = arena.ideal_map(map.spec);
+    let scores = crate::metrics::score_with_reference(&map, &ideal)?;
+    let out = &a.out;
+    crate::grid::save_map(&map, out, "map")?;
+    crate::io::write_string(&out.join("map.csv"), &crate::grid::to_csv(&map))?;
+    crate::io::write_string(&out.join("trajectory.csv"), &survey.trajectory_csv())?;
+    let overlays = [
+        Overlay {
+            label: "true path".into(),
+            color: crate::plot::PALETTE[2],
+            lines: vec![survey.true_path.iter().map(|p| p.position()).collect()],
+            endpoints: false,
+        },
+        Overlay {
+            label: "estimated path".into(),
+            color: crate::plot::PALETTE[1],
+            // Broken at each re-calibration, where the estimate jumps to the truth.
+            lines: split_at_calibrations(&survey.estimated_path, config.calibrate_every),
+            endpoints: false,
+        },
+    ];
+    let title = format!(
+        "{} map of {} ({} iterations, seed {})",
+        rule.name(),
+        arena.name,
+        config.iterations,
+        config.seed
+    );
+    crate::plot::map::plot_map(&map, Some(&arena), &title, &overlays, &out.join("map.png"))?;
+    let run = serde_json::json!({
+        "fusion": rule.name(),
+        "arena": a.arena,
+        "model": model_dir(a.model.as_deref()),
+        "model_sha256": model.model_hash(),
+        "seed": config.seed,
+        "settings": config,
+        "timing": {
+            "seconds": seconds,
+            "iterations_per_second": config.iterations as f64 / seconds.max(1e-12),
+        },
+        "fused_cells": survey.fused_cells(),
+        "collisions": survey.collisions,
+        "mean_pose_error_m": survey.mean_pose_error_m,
+        "fitness": scores.map.fitness,
+        "augmented_occupancy": scores.map.augmented_occupancy,
+        "cross_entropy": scores.map.cross_entropy,
+        "uninformed": scores.uninformed,
+    });
+    crate::io::write_json(&out.join("run.json"), &run)?;
+    eprintln!(
+        "wrote {} (fitness {:.4}, augmented occupancy {:.1}; {:.2} s)",
+        out.display(),
+        scores.map.fitness,
+        scores.map.augmented_occupancy,
+        seconds
+    );
+    Ok(())
+}

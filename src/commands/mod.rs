@@ -1,0 +1,148 @@
+//! The command layer: one file per subcommand. A command turns parsed
+//! arguments into library configs, calls the library, writes the files and
+//! prints. It is the only layer that prints, draws progress bars or decides
+//! policy (such as training the built-in default model when it is missing).
+
+pub mod dataset;
+pub mod experiment;
+pub mod fuse;
+pub mod local_map;
+pub mod map;
+pub mod plan;
+pub mod plot;
+pub mod score;
+pub mod sense;
+pub mod train;
+
+use crate::dataset::{Dataset, DatasetConfig};
+use crate::error::Result;
+use crate::model::InverseSensorModel;
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+
+/// The built-in default model folder: trained on demand when missing.
+pub const DEFAULT_MODEL_DIR: &str = "models/khepera-12-10-1";
+/// The built-in default dataset folder: generated on demand when missing.
+pub const DEFAULT_DATASET_DIR: &str = "datasets/khepera-l";
+
+/// A progress bar on stderr (hidden when stderr is not a terminal), as the
+/// library's [`Progress`](crate::progress::Progress) observer.
+pub struct Bar(ProgressBar);
+
+impl Bar {
+    pub fn new() -> Bar {
+        Bar(ProgressBar::hidden())
+    }
+}
+
+impl Default for Bar {
+    fn default() -> Self {
+        Bar::new()
+    }
+}
+
+impl crate::progress::Progress for Bar {
+    fn start(&self, total: u64, label: &str) {
+        self.0
+            .set_draw_target(indicatif::ProgressDrawTarget::stderr());
+        self.0.set_length(total);
+        self.0.set_position(0);
+        self.0.set_style(
+            ProgressStyle::with_template(
+                "{msg:>14} [{elapsed_precise}] {wide_bar} {pos}/{len} ({per_sec}, eta {eta})",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        self.0.set_message(label.to_string());
+    }
+    fn advance(&self, steps: u64) {
+        self.0.inc(steps);
+    }
+    fn message(&self, text: &str) {
+        self.0.set_message(text.to_string());
+    }
+    fn finish(&self) {
+        self.0.finish_and_clear();
+    }
+}
+
+/// The dataset to train on: the folder given by the user (which must hold
+/// a dataset), or, when none was given, the built-in default folder,
+/// generated with the default settings if it is missing.
+pub fn dataset_or_default(dir: Option<&Path>) -> Result<Dataset> {
+    builtin_or_given(
+        dir,
+        DEFAULT_DATASET_DIR,
+        crate::dataset::MANIFEST_FILE,
+        Dataset::load,
+        |d| {
+            eprintln!(
+                "{} not found: generating the default training set",
+                d.display()
+            );
+            dataset::generate(&DatasetConfig::default(), d).map(|_| ())
+        },
+    )
+}
+
+/// The model to map with: the folder given by the user (which must hold a
+/// model), or, when none was given, the built-in default model, trained with
+/// the default settings (on the default dataset) if it is missing.
+pub fn model_or_default(dir: Option<&Path>) -> Result<InverseSensorModel> {
+    builtin_or_given(
+        dir,
+        DEFAULT_MODEL_DIR,
+        crate::model::METADATA_FILE,
+        InverseSensorModel::load,
+        |d| {
+            eprintln!(
+                "{}: no trained model, training the default one (as `irmodel train` would)",
+                d.display()
+            );
+            train::train_and_save(None, d, &crate::model::TrainConfig::default()).map(|_| ())
+        },
+    )
+}
+
+/// The policy of both: a folder the user gave is only loaded; the built-in
+/// folder is made first (by `make`) when its `marker` file is missing.
+fn builtin_or_given<T>(
+    given: Option<&Path>,
+    builtin: &str,
+    marker: &str,
+    load: impl Fn(&Path) -> Result<T>,
+    make: impl FnOnce(&Path) -> Result<()>,
+) -> Result<T> {
+    match given {
+        Some(d) => load(d),
+        None => {
+            let d = Path::new(builtin);
+            if !d.join(marker).exists() {
+                make(d)?;
+            }
+            load(d)
+        }
+    }
+}
+
+/// The folder a model is read from (for messages and metadata).
+pub fn model_dir(dir: Option<&Path>) -> PathBuf {
+    dir.map_or_else(|| PathBuf::from(DEFAULT_MODEL_DIR), Path::to_path_buf)
+}
+
+/// Prints `wrote PATH` on stderr.
+pub fn wrote(path: &Path) {
+    eprintln!("wrote {}", path.display());
+}
+
+/// The process exit status of a command's result; an error is printed as
+/// one line on stderr.
+pub fn exit(result: Result<()>) -> std::process::ExitCode {
+    match result {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("irmodel: error: {e}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}

@@ -1,0 +1,86 @@
+//! `irmodel plan`: an A* route (eqs. 26–32) on a map, with its length and
+//! safety α_d (eq. 36), printed as one JSON object.
+
+use crate::arena::{classify, Arena, CellClass};
+use crate::error::{Error, Result};
+use crate::geometry::Vec2;
+use crate::grid::{load_map, Grid, LoadedMap};
+use crate::metrics::{perimeter_distances, safety, SAFETY_GAMMA};
+use crate::planning::{astar, route_length_m, Connectivity};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct PlanArgs {
+    /// The map (a ROS map.yaml; modes scale, trinary and raw are read).
+    #[arg(long)]
+    pub map: PathBuf,
+    /// Start X,Y in metres (map frame).
+    #[arg(long, allow_hyphen_values = true)]
+    pub start: String,
+    /// Goal X,Y in metres (map frame).
+    #[arg(long, allow_hyphen_values = true)]
+    pub goal: String,
+    /// 4 or 8 neighbours.
+    #[arg(long, default_value = "8")]
+    pub connectivity: Connectivity,
+    /// Arena whose true perimeter the safety α_d is measured to (default: the map's own occupied cells).
+    #[arg(long)]
+    pub arena: Option<String>,
+}
+
+/// The ideal map to measure safety against: the arena's, or, without an
+/// arena, the map's own cells above its occupied threshold.
+fn reference_ideal(map: &LoadedMap, arena: Option<&str>) -> Result<Grid<CellClass>> {
+    match arena {
+        Some(a) => Ok(Arena::load(a)?.ideal_map(map.grid.spec)),
+        None => {
+            let occupied: Vec<bool> = map
+                .grid
+                .data
+                .iter()
+                .map(|p| *p > map.occupied_thresh)
+                .collect();
+            Ok(classify(map.grid.spec, &occupied))
+        }
+    }
+}
+
+pub fn run(a: &PlanArgs) -> Result<()> {
+    let map = load_map(&a.map)?;
+    let spec = map.grid.spec;
+    let locate = |label: &str, s: &str| -> Result<(usize, usize)> {
+        let p = Vec2::parse(s)?;
+        spec.cell_of(p).ok_or_else(|| {
+            Error::invalid(format!(
+                "{label} ({}, {}) is off the map, which covers [{}, {}] x [{}, {}]",
+                p.x,
+                p.y,
+                spec.origin.x,
+                spec.origin.x + spec.width as f64 * spec.resolution,
+                spec.origin.y,
+                spec.origin.y + spec.height as f64 * spec.resolution
+            ))
+        })
+    };
+    let (start, goal) = (locate("start", &a.start)?, locate("goal", &a.goal)?);
+    let route = astar(&map.grid, start, goal, a.connectivity)?;
+    let ideal = reference_ideal(&map, a.arena.as_deref())?;
+    let dist = perimeter_distances(&ideal);
+    let alpha = safety(&route.cells, &dist, SAFETY_GAMMA, spec.resolution);
+    let cells: Vec<[usize; 2]> = route
+        .cells
+        .iter()
+        .map(|&(c, r)| [c, spec.image_row(r)])
+        .collect();
+    let out = serde_json::json!({
+        "cost": route.cost,
+        "length_m": route_length_m(&route, spec.resolution),
+        "alpha_d": alpha,
+        "alpha_d_unit": "grid cells",
+        "connectivity": a.connectivity.to_string(),
+        "cells": cells,
+    });
+    println!("{out}");
+    Ok(())
+}

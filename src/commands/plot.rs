@@ -1,0 +1,121 @@
+//! `irmodel plot …`: the figures (arena, IR response, PINFO, local maps,
+//! training curve), each written as a PNG.
+
+use super::{model_or_default, wrote};
+use crate::arena::Arena;
+use crate::dataset::{test_poses, Dataset, MANIFEST_FILE};
+use crate::error::Result;
+use crate::khepera::ir::IrSensors;
+use crate::khepera::IrReading;
+use crate::rng::{rng_for, stream};
+use clap::Subcommand;
+use std::path::PathBuf;
+
+#[derive(Subcommand)]
+pub enum PlotCommand {
+    /// The arena with the training points.
+    Arena {
+        #[arg(long, default_value = "l-obstacle")]
+        arena: String,
+        /// Dataset whose points to draw (when it was made in this arena).
+        #[arg(long, default_value = super::DEFAULT_DATASET_DIR)]
+        dataset: PathBuf,
+        #[arg(long, default_value = "experiments/plots/arena.png")]
+        out: PathBuf,
+    },
+    /// The simulated IR reading against distance and incidence angle, per sensor.
+    IrResponse {
+        #[arg(long, default_value = "experiments/plots/ir-response.png")]
+        out: PathBuf,
+    },
+    /// Fig. 16: the network's local map beside the true one at ten test positions.
+    LocalMaps {
+        /// Model folder [default: the built-in models/khepera-12-10-1, trained first if missing].
+        #[arg(long)]
+        model: Option<PathBuf>,
+        /// Seed of the test positions and their sensor noise.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long, default_value = "experiments/plots/local-maps.png")]
+        out: PathBuf,
+    },
+    /// The training curve (block MSE against steps) of a model.
+    Training {
+        #[arg(long, default_value = super::DEFAULT_MODEL_DIR)]
+        model: PathBuf,
+        #[arg(long, default_value = "experiments/plots/training.png")]
+        out: PathBuf,
+    },
+    /// PINFO of J1–J6 (Fig. 3), two equal inputs fused, and a confident input against a dissenter.
+    Pinfo {
+        #[arg(long, default_value = "experiments/plots/pinfo.png")]
+        out: PathBuf,
+    },
+}
+
+pub fn run(cmd: &PlotCommand) -> Result<()> {
+    match cmd {
+        PlotCommand::Arena {
+            arena,
+            dataset,
+            out,
+        } => {
+            let a = Arena::load(arena)?;
+            let points: Vec<_> = if dataset.join(MANIFEST_FILE).exists() {
+                let d = Dataset::load(dataset)?;
+                if d.manifest.arena_name == a.name {
+                    d.samples
+                        .iter()
+                        .filter(|s| s.rotation == 0)
+                        .map(|s| s.pose.position())
+                        .collect()
+                } else {
+                    Vec::new()
+                }
+            } else {
+                Vec::new()
+            };
+            crate::plot::arena::plot_arena(&a, &points, out)?;
+            wrote(out);
+        }
+        PlotCommand::IrResponse { out } => {
+            crate::plot::ir::plot_ir_response(&IrSensors::default(), out)?;
+            wrote(out);
+        }
+        PlotCommand::Pinfo { out } => {
+            crate::plot::pinfo::plot_pinfo(out)?;
+            wrote(out);
+        }
+        PlotCommand::LocalMaps { model, seed, out } => {
+            // Ten test positions in the model's training arena (not dataset
+            // points), read with the training set's IR model (and noise, if it had noise).
+            let model = model_or_default(model.as_deref())?;
+            let info = &model.metadata().dataset;
+            let arena = Arena::load(&info.arena)?;
+            let mut rng = rng_for(*seed, stream::LOCAL_MAP_TEST_POSES);
+            let poses = test_poses(&arena, &info.points, 10, &mut rng)?;
+            let sensors = IrSensors::new(info.robot.ir.clone());
+            let mut noise = rng_for(*seed, stream::SENSOR_NOISE);
+            let readings: Vec<IrReading> = poses
+                .iter()
+                .map(|p| {
+                    if info.noise {
+                        sensors.read(&arena, p, Some(&mut noise))
+                    } else {
+                        sensors.read::<rand_chacha::ChaCha8Rng>(&arena, p, None)
+                    }
+                })
+                .collect();
+            crate::plot::local_maps::plot_local_maps(&model, &arena, &poses, &readings, out)?;
+            wrote(out);
+        }
+        PlotCommand::Training { model, out } => {
+            let meta: crate::model::ModelMetadata =
+                crate::io::read_json(&model.join(crate::model::METADATA_FILE))?;
+            let curve = crate::model::read_curve(model)?;
+            crate::plot::training::plot_training_curve(&curve, meta.training.target_mse, out)?;
+            wrote(out);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,28 @@
+//! `irmodel score`: a map's fitness (eq. 34), augmented occupancy (eq. 35)
+//! and cross-entropy against an arena, beside the uninformed map's, as JSON.
+
+use crate::arena::Arena;
+use crate::error::{Error, Result};
+use crate::grid::load_map;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct ScoreArgs {
+    /// The map (a ROS map.yaml).
+    #[arg(long)]
+    pub map: PathBuf,
+    /// The arena it should show (built-in name or file).
+    #[arg(long)]
+    pub arena: String,
+}
+
+pub fn run(a: &ScoreArgs) -> Result<()> {
+    let map = load_map(&a.map)?;
+    let ideal = Arena::load(&a.arena)?.ideal_map(map.grid.spec);
+    let report = crate::metrics::score_with_reference(&map.grid, &ideal)?;
+    let json = serde_json::to_string_pretty(&report)
+        .map_err(|e| Error::invalid(format!("cannot encode the scores: {e}")))?;
+    println!("{json}");
+    Ok(())
+}

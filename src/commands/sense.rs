@@ -1,0 +1,80 @@
+//! `irmodel sense`: the 8 raw IR readings of the simulated Khepera at given poses.
+
+use crate::arena::Arena;
+use crate::error::{Error, Result};
+use crate::khepera::ir::IrSensors;
+use crate::khepera::{parse_pose, read_pose_file, Pose, BODY_RADIUS};
+use crate::rng::{rng_for, stream};
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct SenseArgs {
+    /// Built-in arena name (l-obstacle, khepera-maze, lab-15x20) or arena file (.toml, or a ROS map .yaml).
+    #[arg(long, default_value = "l-obstacle")]
+    pub arena: String,
+    /// A pose X,Y,THETA_DEG (metres, degrees CCW from +x); repeatable.
+    #[arg(
+        long = "pose",
+        value_name = "X,Y,THETA_DEG",
+        allow_hyphen_values = true
+    )]
+    pub poses: Vec<String>,
+    /// A CSV file with columns x,y,theta_deg (a header line is allowed).
+    #[arg(long = "poses", value_name = "FILE.csv")]
+    pub poses_file: Option<PathBuf>,
+    /// Print the noise-free mean response (plus the mean background).
+    #[arg(long)]
+    pub no_noise: bool,
+    /// Seed of the sensor noise.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// Prints one line of 8 readings per pose, in input order.
+pub fn run(a: &SenseArgs) -> Result<()> {
+    let arena = Arena::load(&a.arena)?;
+    let mut all: Vec<(String, Pose)> = Vec::new();
+    for s in &a.poses {
+        all.push((s.clone(), parse_pose(s)?));
+    }
+    if let Some(f) = &a.poses_file {
+        for (k, p) in read_pose_file(f)?.into_iter().enumerate() {
+            let label = format!(
+                "{}:{} ({}, {}, {}°)",
+                f.display(),
+                k + 1,
+                p.x,
+                p.y,
+                p.theta.to_degrees()
+            );
+            all.push((label, p));
+        }
+    }
+    if all.is_empty() {
+        return Err(Error::invalid(
+            "no poses: give --pose X,Y,THETA_DEG or --poses FILE.csv",
+        ));
+    }
+    let sensors = IrSensors::default();
+    let mut rng = rng_for(a.seed, stream::SENSOR_NOISE);
+    let mut out = String::new();
+    for (label, pose) in &all {
+        if arena.disc_collides(pose.position(), BODY_RADIUS) {
+            return Err(Error::invalid(format!(
+                "pose {label}: the robot's body (Ø 55 mm) overlaps an obstacle or wall of `{}`",
+                arena.name
+            )));
+        }
+        let ir = if a.no_noise {
+            sensors.read::<rand_chacha::ChaCha8Rng>(&arena, pose, None)
+        } else {
+            sensors.read(&arena, pose, Some(&mut rng))
+        };
+        let line: Vec<String> = ir.iter().map(|r| r.to_string()).collect();
+        out.push_str(&line.join(" "));
+        out.push('\n');
+    }
+    print!("{out}");
+    Ok(())
+}
