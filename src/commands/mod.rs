@@ -80,7 +80,7 @@ pub fn dataset_or_default(dir: Option<&Path>) -> Result<Dataset> {
                 "{} not found: generating the default training set",
                 d.display()
             );
-            dataset::generate(&DatasetConfig::default(), d).map(|_| ())
+            dataset::generate(&DatasetConfig::default(), d)
         },
     )
 }
@@ -99,28 +99,31 @@ pub fn model_or_default(dir: Option<&Path>) -> Result<InverseSensorModel> {
                 "{}: no trained model, training the default one (as `irmodel train` would)",
                 d.display()
             );
-            train::train_and_save(None, d, &crate::model::TrainConfig::default()).map(|_| ())
+            train::train_and_save(None, d, &crate::model::TrainConfig::default())?;
+            InverseSensorModel::load(d)
         },
     )
 }
 
 /// The policy of both: a folder the user gave is only loaded; the built-in
-/// folder is made first (by `make`) when its `marker` file is missing.
+/// folder is loaded, or made (by `make`, which returns what it made) when
+/// its `marker` file is missing.
 fn builtin_or_given<T>(
     given: Option<&Path>,
     builtin: &str,
     marker: &str,
     load: impl Fn(&Path) -> Result<T>,
-    make: impl FnOnce(&Path) -> Result<()>,
+    make: impl FnOnce(&Path) -> Result<T>,
 ) -> Result<T> {
     match given {
         Some(d) => load(d),
         None => {
             let d = Path::new(builtin);
-            if !d.join(marker).exists() {
-                make(d)?;
+            if d.join(marker).exists() {
+                load(d)
+            } else {
+                make(d)
             }
-            load(d)
         }
     }
 }
