@@ -16,6 +16,8 @@ use crate::geometry::{
     point_in_polygon, polygon_edges, polygon_self_intersects, ray_circle, Segment, Vec2,
 };
 use crate::grid::{Grid, GridSpec, ProbabilityGrid};
+use crate::io::Exact;
+use crate::limits;
 use serde::Deserialize;
 use std::path::Path;
 
@@ -102,7 +104,7 @@ impl CellClass {
 #[serde(deny_unknown_fields)]
 struct ArenaFile {
     name: String,
-    size: [f64; 2],
+    size: Exact<2>,
     #[serde(default)]
     obstacles: Vec<ObstacleFile>,
 }
@@ -110,9 +112,9 @@ struct ArenaFile {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ObstacleFile {
-    rect: Option<[f64; 4]>,
-    polygon: Option<Vec<[f64; 2]>>,
-    circle: Option<[f64; 3]>,
+    rect: Option<Exact<4>>,
+    polygon: Option<Vec<Exact<2>>>,
+    circle: Option<Exact<3>>,
     reflectance: Option<f64>,
 }
 
@@ -139,11 +141,14 @@ impl Arena {
     /// Parses and validates an arena TOML; errors name the file and the entry.
     pub fn from_toml(path: &Path, text: &str) -> Result<Arena> {
         let file: ArenaFile = crate::io::parse_toml(path, text)?;
-        let [w, h] = file.size;
-        if !(w.is_finite() && h.is_finite() && w > 0.0 && h > 0.0) {
+        let [w, h] = file.size.0;
+        if !(w > 0.0 && h > 0.0 && w <= limits::MAX_COORDINATE_M && h <= limits::MAX_COORDINATE_M) {
             return Err(Error::format(
                 path,
-                "`size` must be two finite positive numbers [W, H]",
+                format!(
+                    "`size` must be two positive numbers [W, H] of at most {} m, got [{w:?}, {h:?}]",
+                    limits::MAX_COORDINATE_M
+                ),
             ));
         }
         let mut obstacles = Vec::new();
@@ -161,7 +166,7 @@ impl Arena {
                     "`reflectance` must be in (0, 1], got {reflectance}"
                 )));
             }
-            let shape = if let Some([x0, y0, x1, y1]) = o.rect {
+            let shape = if let Some(Exact([x0, y0, x1, y1])) = o.rect {
                 if ![x0, y0, x1, y1].iter().all(|v| v.is_finite()) {
                     return Err(err("`rect` has a non-finite value".into()));
                 }
@@ -177,7 +182,12 @@ impl Arena {
                     Vec2::new(x0, y1),
                 ])
             } else if let Some(pts) = o.polygon {
-                let mut poly: Vec<Vec2> = pts.iter().map(|p| Vec2::new(p[0], p[1])).collect();
+                limits::current().check(
+                    limits::Quantity::PolygonVertices,
+                    &format!("{}: obstacles[{i}]: `polygon`", path.display()),
+                    pts.len(),
+                )?;
+                let mut poly: Vec<Vec2> = pts.iter().map(|p| Vec2::new(p.0[0], p.0[1])).collect();
                 if !poly.iter().all(|p| p.is_finite()) {
                     return Err(err("`polygon` has a non-finite coordinate".into()));
                 }
@@ -195,7 +205,7 @@ impl Arena {
                 }
                 Shape::Polygon(poly)
             } else {
-                let [cx, cy, r] = o.circle.unwrap_or_default();
+                let [cx, cy, r] = o.circle.map_or([0.0; 3], |c| c.0);
                 if ![cx, cy, r].iter().all(|v| v.is_finite()) || r <= 0.0 {
                     return Err(err(
                         "`circle` must be [cx, cy, r] with finite values and r > 0".into(),
@@ -351,6 +361,34 @@ impl Arena {
             }
         }
         best
+    }
+
+    /// As [`Arena::grid_spec`], checked: `resolution` (named `field` in the
+    /// error) must be in [`limits::RESOLUTION_M`], and the cell count is
+    /// computed without overflow and checked against the grid-cell limit.
+    pub fn checked_grid_spec(
+        &self,
+        field: &str,
+        resolution: f64,
+        margin: usize,
+    ) -> Result<GridSpec> {
+        limits::check_resolution(field, resolution)?;
+        let side = |extent: f64| {
+            limits::cells_along(extent, resolution)
+                .and_then(|n| n.checked_add((margin as u64).checked_mul(2)?))
+                .unwrap_or(u64::MAX)
+        };
+        let m = margin as f64 * resolution;
+        GridSpec::checked(
+            &format!(
+                "map of `{}` at {resolution} m with {margin} margin cells",
+                self.name
+            ),
+            side(self.size[0]),
+            side(self.size[1]),
+            resolution,
+            Vec2::new(-m, -m),
+        )
     }
 
     /// The grid the maps of this arena use: the arena plus `margin` cells of
@@ -538,6 +576,61 @@ mod tests {
         assert_eq!(*m.get(4, 4), CellClass::Perimeter);
         assert_eq!(*m.get(0, 5), CellClass::Perimeter); // the left wall
         assert_eq!(*m.get(0, 0), CellClass::Inside); // a wall corner
+    }
+
+    #[test]
+    fn arrays_have_exact_lengths_and_sizes_are_bounded() {
+        let load = |t: &str| Arena::from_toml(Path::new("t.toml"), t).map_err(|e| e.to_string());
+        let e = load("name='t'\nsize=[1.0,0.8,3.0]\n").unwrap_err();
+        assert!(e.contains("line 2") && e.contains("exactly 2"), "{e}");
+        assert!(load("name='t'\nsize=[1.0]\n").is_err());
+        for obstacle in [
+            "rect=[0.1,0.1,0.2,0.2,0.3]",
+            "circle=[0.5,0.5,0.1,9]",
+            "polygon=[[0.1,0.1],[0.3,0.1,7],[0.3,0.3]]",
+        ] {
+            let e = load(&format!(
+                "name='t'\nsize=[1,1]\n[[obstacles]]\n{obstacle}\n"
+            ))
+            .unwrap_err();
+            assert!(
+                e.contains("line 4") && e.contains("exactly"),
+                "{obstacle}: {e}"
+            );
+        }
+        for size in ["[1e9, 1e9]", "[0, 1]", "[-1, 1]", "[nan, 1]", "[inf, 1]"] {
+            let e = load(&format!("name='t'\nsize={size}\n")).unwrap_err();
+            assert!(e.contains("size"), "{size}: {e}");
+        }
+        assert!(load("name='t'\nsize=[1e6, 1e6]\n").is_ok());
+    }
+
+    #[test]
+    fn checked_grid_spec_refuses_huge_and_meaningless_grids() {
+        let a = arena("name='t'\nsize=[1.0,0.8]\n");
+        let s = a.checked_grid_spec("resolution", 0.1, 1).unwrap();
+        assert_eq!(s, a.grid_spec(0.1, 1));
+        for res in [0.0, -0.1, f64::NAN, 1e-300, 1e300] {
+            let e = a
+                .checked_grid_spec("resolution", res, 1)
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains("`resolution`"), "{e}");
+        }
+        let lab = Arena::load("lab-15x20").unwrap();
+        let e = lab
+            .checked_grid_spec("resolution_m", 0.0001, 1)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("IRMODEL_MAX_GRID_CELLS"), "{e}");
+        let e = lab
+            .checked_grid_spec("resolution_m", 0.1, 100_000)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("IRMODEL_MAX_GRID_CELLS"), "{e}");
+        assert!(lab
+            .checked_grid_spec("resolution_m", 0.1, usize::MAX)
+            .is_err());
     }
 
     #[test]

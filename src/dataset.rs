@@ -16,6 +16,7 @@ use crate::io;
 use crate::khepera::ir::IrSensors;
 use crate::khepera::{IrReading, Pose, RobotParams, BODY_RADIUS, IR_MAX, N_SENSORS};
 use crate::rng::{rng_for, stream};
+use crate::limits::{self, Size};
 use rand::seq::SliceRandom;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -275,11 +276,16 @@ impl Dataset {
         if config.rotations == 0 {
             return Err(Error::field("rotations", "must be at least 1"));
         }
+        let rows = limits::current().check(
+            limits::Quantity::DatasetRows,
+            "dataset: points × rotations",
+            Size::product(&[config.points as u64, config.rotations as u64]),
+        )?;
         let arena = Arena::load(&config.arena)?;
         let mut point_rng = rng_for(config.seed, stream::DATASET_POINTS);
         let mut noise_rng = rng_for(config.seed, stream::DATASET_NOISE);
         let points = choose_points(&arena, config.points, &mut point_rng)?;
-        let mut samples = Vec::with_capacity(config.points * config.rotations);
+        let mut samples = Vec::with_capacity(rows);
         for (i, (p, _, _)) in points.iter().enumerate() {
             for r in 0..config.rotations {
                 let theta_deg = 360.0 * r as f64 / config.rotations as f64;
@@ -347,14 +353,27 @@ impl Dataset {
         io::write_json(&dir.join(MANIFEST_FILE), &self.manifest)
     }
 
-    /// Reads a dataset folder, checking every row; errors name the file and line.
+    /// Reads a dataset folder, checking every row; errors name the file and
+    /// line. The arena the manifest names is loaded (it must still have the
+    /// name the set was made in), and every row's pose must lie in its free
+    /// space; point and rotation ids must be below the manifest's counts.
     pub fn load(dir: &Path) -> Result<Dataset> {
         let manifest_path = dir.join(MANIFEST_FILE);
-        let manifest: Manifest = io::read_json(&manifest_path)?;
-        io::check_version(&manifest_path, manifest.format_version, FORMAT_VERSION)?;
+        let manifest = Manifest::parse(&manifest_path, &io::read_string(&manifest_path)?)?;
+        let arena = Arena::load(&manifest.arena)
+            .map_err(|e| Error::format(&manifest_path, format!("`arena`: {e}")))?;
+        if arena.name != manifest.arena_name {
+            return Err(Error::format(
+                &manifest_path,
+                format!(
+                    "`arena` `{}` is an arena named `{}`, but `arena_name` says the set was made in `{}`: the arena file was swapped or renamed",
+                    manifest.arena, arena.name, manifest.arena_name
+                ),
+            ));
+        }
         let csv_path = dir.join(POSES_FILE);
         let text = io::read_string(&csv_path)?;
-        let samples = parse_poses(&csv_path, &text)?;
+        let samples = parse_poses_with(&csv_path, &text, |s| check_sample(&manifest, &arena, s))?;
         if samples.len() != manifest.rows {
             return Err(Error::format(
                 &csv_path,
@@ -390,8 +409,72 @@ impl Dataset {
     }
 }
 
+impl Manifest {
+    /// Parses and checks a `manifest.json`: the format version, and
+    /// 1 ≤ `points` ≤ `rows` ≤ `points` × `rotations` with `rows` within
+    /// the dataset-row limit (every point has a row; no point has more rows
+    /// than rotations).
+    pub fn parse(path: &Path, text: &str) -> Result<Manifest> {
+        let m: Manifest =
+            serde_json::from_str(text).map_err(|e| Error::format(path, e.to_string()))?;
+        io::check_version(path, m.format_version, FORMAT_VERSION)?;
+        limits::current()
+            .check(limits::Quantity::DatasetRows, "`rows`", m.rows)
+            .map_err(|e| Error::format(path, e.to_string()))?;
+        let most = Size::product(&[m.points as u64, m.rotations as u64]);
+        if m.points == 0
+            || m.rotations == 0
+            || m.points > m.rows
+            || most.0.is_some_and(|v| v < m.rows as u128)
+        {
+            return Err(Error::format(
+                path,
+                format!(
+                    "`points` {}, `rotations` {} and `rows` {} must satisfy 1 <= points <= rows <= points × rotations",
+                    m.points, m.rotations, m.rows
+                ),
+            ));
+        }
+        Ok(m)
+    }
+}
+
+/// A row of a loaded set: ids below the manifest's counts, the robot's
+/// centre in the free space of the set's arena.
+fn check_sample(m: &Manifest, arena: &Arena, s: &Sample) -> std::result::Result<(), String> {
+    if s.point >= m.points || s.rotation >= m.rotations {
+        return Err(format!(
+            "point {} / rotation {}: manifest.json has {} points × {} rotations (ids from 0)",
+            s.point, s.rotation, m.points, m.rotations
+        ));
+    }
+    let p = s.pose.position();
+    if arena.is_occupied(p) {
+        let [w, h] = arena.size;
+        let where_ = if p.x > 0.0 && p.y > 0.0 && p.x < w && p.y < h {
+            "inside an obstacle"
+        } else {
+            "outside the walls"
+        };
+        return Err(format!(
+            "the pose ({}, {}) is {where_} of arena `{}` ([0, {w}] x [0, {h}]): the robot cannot have been there",
+            s.pose.x, s.pose.y, arena.name
+        ));
+    }
+    Ok(())
+}
+
 /// Parses `poses.csv`, naming the line and column of any bad value.
 pub fn parse_poses(path: &Path, text: &str) -> Result<Vec<Sample>> {
+    parse_poses_with(path, text, |_| Ok(()))
+}
+
+/// As [`parse_poses`], with `check` run on every row (its message gets the line).
+fn parse_poses_with(
+    path: &Path,
+    text: &str,
+    check: impl Fn(&Sample) -> std::result::Result<(), String>,
+) -> Result<Vec<Sample>> {
     let expected = [
         "point", "rotation", "x", "y", "theta", "ir0", "ir1", "ir2", "ir3", "ir4", "ir5", "ir6",
         "ir7",
@@ -409,10 +492,18 @@ pub fn parse_poses(path: &Path, text: &str) -> Result<Vec<Sample>> {
             format!("line 1: expected header `{}`", expected.join(",")),
         ));
     }
+    let max_rows = limits::current().dataset_rows;
     let mut samples = Vec::new();
-    for (i, rec) in reader.records().enumerate() {
-        let line = i + 2;
-        let rec = rec.map_err(|e| Error::format(path, format!("line {line}: {e}")))?;
+    for rec in reader.records() {
+        let rec = rec.map_err(|e| Error::format(path, e.to_string()))?;
+        let line = rec.position().map_or(0, |p| p.line());
+        let at = |m: String| Error::format(path, format!("line {line}: {m}"));
+        if samples.len() as u64 >= max_rows {
+            return Err(at(format!(
+                "more than {max_rows} rows exceeds the dataset-row limit (set {} to raise it)",
+                limits::Quantity::DatasetRows.env_var()
+            )));
+        }
         let field = |k: usize| -> Result<f64> {
             rec[k]
                 .trim()
@@ -420,25 +511,19 @@ pub fn parse_poses(path: &Path, text: &str) -> Result<Vec<Sample>> {
                 .ok()
                 .filter(|v| v.is_finite())
                 .ok_or_else(|| {
-                    Error::format(
-                        path,
-                        format!(
-                            "line {line}: `{}` expects a finite number, got `{}`",
-                            expected[k], &rec[k]
-                        ),
-                    )
+                    at(format!(
+                        "`{}` expects a finite number, got `{}`",
+                        expected[k], &rec[k]
+                    ))
                 })
         };
         let whole = |k: usize, max: f64| -> Result<f64> {
             let v = field(k)?;
             if v.fract() != 0.0 || v < 0.0 || v > max {
-                return Err(Error::format(
-                    path,
-                    format!(
-                        "line {line}: `{}` expects an integer in 0..={max}, got `{}`",
-                        expected[k], &rec[k]
-                    ),
-                ));
+                return Err(at(format!(
+                    "`{}` expects an integer in 0..={max}, got `{}`",
+                    expected[k], &rec[k]
+                )));
             }
             Ok(v)
         };
@@ -446,12 +531,16 @@ pub fn parse_poses(path: &Path, text: &str) -> Result<Vec<Sample>> {
         for (s, v) in ir.iter_mut().enumerate() {
             *v = whole(5 + s, f64::from(IR_MAX))? as u16;
         }
-        samples.push(Sample {
+        let coord = |k: usize| limits::check_coordinate(expected[k], field(k)?).map_err(|e| at(e.to_string()));
+        let theta = limits::check_heading_deg("theta", field(4)?).map_err(|e| at(e.to_string()))?;
+        let sample = Sample {
             point: whole(0, 1e9)? as usize,
             rotation: whole(1, 1e9)? as usize,
-            pose: Pose::new(field(2)?, field(3)?, field(4)?.to_radians()),
+            pose: Pose::new(coord(2)?, coord(3)?, theta.to_radians()),
             ir,
-        });
+        };
+        check(&sample).map_err(at)?;
+        samples.push(sample);
     }
     Ok(samples)
 }
@@ -478,6 +567,71 @@ mod tests {
         let back = Dataset::load(dir.path()).unwrap();
         assert_eq!(back.manifest, d.manifest);
         assert_eq!(back.to_csv(), d.to_csv());
+    }
+
+    #[test]
+    fn rows_outside_the_free_space_and_bad_manifests_are_refused() {
+        let cfg = DatasetConfig {
+            points: 3,
+            rotations: 2,
+            ..Default::default()
+        };
+        let d = Dataset::generate(&cfg, &IrSensors::default()).unwrap();
+        let dir = tempfile::tempdir().unwrap();
+        let load = |csv: &str, manifest: &Manifest| {
+            std::fs::write(dir.path().join("poses.csv"), csv).unwrap();
+            std::fs::write(
+                dir.path().join("manifest.json"),
+                serde_json::to_string(manifest).unwrap(),
+            )
+            .unwrap();
+            Dataset::load(dir.path()).map_err(|e| e.to_string())
+        };
+        let csv = d.to_csv();
+        assert!(load(&csv, &d.manifest).is_ok());
+        // Row 3 (line 4) moved outside the walls, then into the L obstacle.
+        let lines: Vec<&str> = csv.lines().collect();
+        let moved = |x: &str, y: &str| {
+            let mut f: Vec<&str> = lines[3].split(',').collect();
+            f[2] = x;
+            f[3] = y;
+            let mut l = lines.clone();
+            let row = f.join(",");
+            l[3] = &row;
+            l.join("\n") + "\n"
+        };
+        let e = load(&moved("1.5", "0.2"), &d.manifest).unwrap_err();
+        assert!(
+            e.contains("line 4") && e.contains("outside the walls"),
+            "{e}"
+        );
+        let e = load(&moved("0.22", "0.3"), &d.manifest).unwrap_err();
+        assert!(
+            e.contains("line 4") && e.contains("inside an obstacle"),
+            "{e}"
+        );
+        // Ids beyond the manifest's counts, and counts that cannot hold the rows.
+        let e = load(&csv.replacen("\n2,1,", "\n7,1,", 1), &d.manifest).unwrap_err();
+        assert!(e.contains("line 7") && e.contains("point 7"), "{e}");
+        for (points, rotations) in [(0, 2), (7, 2), (3, 1), (usize::MAX, usize::MAX)] {
+            let m = Manifest {
+                points,
+                rotations,
+                ..d.manifest.clone()
+            };
+            let e = load(&csv, &m).unwrap_err();
+            assert!(e.contains("manifest.json"), "{e}");
+        }
+        // A swapped arena: the message says what changed.
+        let m = Manifest {
+            arena: "khepera-maze".into(),
+            ..d.manifest.clone()
+        };
+        let e = load(&csv, &m).unwrap_err();
+        assert!(
+            e.contains("`khepera-maze`") && e.contains("`l-obstacle`"),
+            "{e}"
+        );
     }
 
     #[test]

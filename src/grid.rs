@@ -8,6 +8,7 @@
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
 use crate::io;
+use crate::limits;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -23,6 +24,25 @@ pub struct GridSpec {
 }
 
 impl GridSpec {
+    /// A `width × height` spec, checked against the grid-cell limit
+    /// ([`crate::limits`]) before any grid of it is allocated; `what`
+    /// names the grid in the error.
+    pub fn checked(
+        what: &str,
+        width: u64,
+        height: u64,
+        resolution: f64,
+        origin: Vec2,
+    ) -> Result<GridSpec> {
+        limits::current().grid(what, width, height)?;
+        Ok(GridSpec {
+            width: width as usize,
+            height: height as usize,
+            resolution,
+            origin,
+        })
+    }
+
     /// Number of cells.
     pub fn len(&self) -> usize {
         self.width * self.height
@@ -141,8 +161,11 @@ pub struct LoadedMap {
 }
 
 /// Parses the flat `key: value` YAML that map_server writes (and the common
-/// flow-list `origin: [x, y, yaw]`), naming the line of any error.
-fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
+/// flow-list `origin: [x, y, yaw]`), naming the line of any error. A key
+/// given twice is refused; `resolution` must be in
+/// [`limits::RESOLUTION_M`] and the origin within
+/// [`limits::MAX_COORDINATE_M`].
+pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
     let mut image = None;
     let mut resolution = None;
     let mut origin = None;
@@ -150,6 +173,7 @@ fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
     let mut occupied = default_occupied();
     let mut free = default_free();
     let mut mode = default_mode();
+    let mut seen: Vec<(String, usize)> = Vec::new();
     for (n, raw) in text.lines().enumerate() {
         let line = raw.split('#').next().unwrap_or("").trim();
         if line.is_empty() || line == "---" {
@@ -159,22 +183,28 @@ fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
         let (key, value) = line
             .split_once(':')
             .ok_or_else(|| err("expected `key: value`"))?;
+        let key = key.trim();
+        if let Some((_, first)) = seen.iter().find(|(k, _)| k == key) {
+            return Err(err(&format!(
+                "`{key}` is given twice (first on line {first})"
+            )));
+        }
+        seen.push((key.to_string(), n + 1));
         let value = value.trim().trim_matches('"').trim_matches('\'');
         let number = |v: &str| -> Result<f64> {
             v.trim()
                 .parse::<f64>()
                 .ok()
                 .filter(|x| x.is_finite())
-                .ok_or_else(|| {
-                    err(&format!(
-                        "`{}` expects a finite number, got `{v}`",
-                        key.trim()
-                    ))
-                })
+                .ok_or_else(|| err(&format!("`{key}` expects a finite number, got `{v}`")))
         };
-        match key.trim() {
+        match key {
             "image" => image = Some(value.to_string()),
-            "resolution" => resolution = Some(number(value)?),
+            "resolution" => {
+                resolution = Some(
+                    limits::check_resolution("resolution", number(value)?).map_err(|e| err(&e.to_string()))?,
+                )
+            }
             "origin" => {
                 let inner = value
                     .strip_prefix('[')
@@ -184,7 +214,9 @@ fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
                 if parts.len() != 3 {
                     return Err(err("`origin` expects three numbers [x, y, yaw]"));
                 }
-                origin = Some([number(parts[0])?, number(parts[1])?, number(parts[2])?]);
+                let coord =
+                    |v: &str| limits::check_coordinate("origin", number(v)?).map_err(|e| err(&e.to_string()));
+                origin = Some([coord(parts[0])?, coord(parts[1])?, number(parts[2])?]);
             }
             "negate" => {
                 negate = match value {
@@ -207,15 +239,18 @@ fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
         }
     }
     let image = image.ok_or_else(|| Error::format(path, "missing `image`"))?;
-    let resolution = resolution.ok_or_else(|| Error::format(path, "missing `resolution`"))?;
-    if resolution <= 0.0 {
-        return Err(Error::format(path, "`resolution` must be > 0"));
+    if image.is_empty() {
+        return Err(Error::format(
+            path,
+            "`image` is empty, expected a file name",
+        ));
     }
+    let resolution = resolution.ok_or_else(|| Error::format(path, "missing `resolution`"))?;
     let origin = origin.ok_or_else(|| Error::format(path, "missing `origin`"))?;
     if !(0.0..=1.0).contains(&free) || !(0.0..=1.0).contains(&occupied) || free > occupied {
         return Err(Error::format(
             path,
-            "thresholds must satisfy 0 <= free_thresh <= occupied_thresh <= 1",
+            format!("thresholds must satisfy 0 <= free_thresh <= occupied_thresh <= 1, got free_thresh {free}, occupied_thresh {occupied}"),
         ));
     }
     Ok(MapYaml {
@@ -230,22 +265,40 @@ fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
 }
 
 /// A decoded grey image: width, height, pixels row 0 at the top, max value.
-struct GreyImage {
-    width: usize,
-    height: usize,
-    max: u32,
-    pixels: Vec<u32>,
+#[derive(Clone, Debug, PartialEq)]
+pub struct GreyImage {
+    pub width: usize,
+    pub height: usize,
+    pub max: u32,
+    pub pixels: Vec<u32>,
 }
 
-/// Reads a binary (P5) or ASCII (P2) PGM, or a PNG (converted to grey).
-fn read_image(path: &Path) -> Result<GreyImage> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+/// Decodes a binary (P5) or ASCII (P2) PGM, or a PNG (converted to grey),
+/// read from `path`. The size is checked against the grid-cell limit from
+/// the header, before any pixel is decoded.
+pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<GreyImage> {
     if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
-        return decode_pgm(path, &bytes);
+        return decode_pgm(path, bytes);
     }
-    let img = image::load_from_memory(&bytes)
-        .map_err(|e| Error::format(path, format!("not a PGM or PNG image: {e}")))?
-        .into_luma8();
+    decode_png(path, bytes)
+}
+
+fn decode_png(path: &Path, bytes: &[u8]) -> Result<GreyImage> {
+    let bad = |e: image::ImageError| Error::format(path, format!("not a PGM or PNG image: {e}"));
+    let reader = || {
+        image::io::Reader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| Error::io(path, e))
+    };
+    let (w, h) = reader()?.into_dimensions().map_err(bad)?;
+    let what = format!("{}: image", path.display());
+    limits::current().grid(&what, u64::from(w), u64::from(h))?;
+    let mut r = reader()?;
+    let mut caps = image::io::Limits::default();
+    // At most 8 bytes per pixel (16-bit RGBA) plus the grey copy.
+    caps.max_alloc = Some(u64::from(w) * u64::from(h) * 10 + (1 << 20));
+    r.limits(caps);
+    let img = r.decode().map_err(bad)?.into_luma8();
     Ok(GreyImage {
         width: img.width() as usize,
         height: img.height() as usize,
@@ -254,79 +307,117 @@ fn read_image(path: &Path) -> Result<GreyImage> {
     })
 }
 
-fn decode_pgm(path: &Path, bytes: &[u8]) -> Result<GreyImage> {
-    let binary = bytes.starts_with(b"P5");
-    // Header tokens: magic, width, height, maxval, with '#' comments.
-    let mut pos = 2;
-    let mut fields = [0usize; 3];
-    for field in fields.iter_mut() {
-        loop {
-            while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
+/// Skips whitespace and `#` comments from `pos`; returns the new position
+/// and whether any whitespace or comment was skipped.
+fn skip_pgm_space(bytes: &[u8], mut pos: usize) -> (usize, bool) {
+    let start = pos;
+    loop {
+        while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        if pos < bytes.len() && bytes[pos] == b'#' {
+            while pos < bytes.len() && bytes[pos] != b'\n' {
                 pos += 1;
             }
-            if pos < bytes.len() && bytes[pos] == b'#' {
-                while pos < bytes.len() && bytes[pos] != b'\n' {
-                    pos += 1;
-                }
-            } else {
-                break;
-            }
+        } else {
+            return (pos, pos > start);
         }
+    }
+}
+
+/// A PGM: header `P5|P2 width height maxval` (whitespace-separated, `#`
+/// comments allowed), maxval 1..=65535, then exactly width × height pixels
+/// (binary: one byte each, two big-endian bytes for maxval > 255, after a
+/// single whitespace; ASCII: decimal numbers). Trailing data is refused.
+fn decode_pgm(path: &Path, bytes: &[u8]) -> Result<GreyImage> {
+    let binary = bytes.starts_with(b"P5");
+    let header_err = |what: &str| Error::format(path, format!("PGM header: {what}"));
+    let mut pos = 2;
+    let mut fields = [0u64; 3];
+    for (field, name) in fields.iter_mut().zip(["width", "height", "maxval"]) {
+        let (next, spaced) = skip_pgm_space(bytes, pos);
+        pos = next;
         let start = pos;
         while pos < bytes.len() && bytes[pos].is_ascii_digit() {
             pos += 1;
         }
+        if !spaced || start == pos {
+            return Err(header_err(&format!("expected whitespace and a {name}")));
+        }
         *field = std::str::from_utf8(&bytes[start..pos])
             .ok()
             .and_then(|s| s.parse().ok())
-            .ok_or_else(|| Error::format(path, "malformed PGM header"))?;
+            .ok_or_else(|| header_err(&format!("{name} is not a number below 2^64")))?;
     }
     let [width, height, max] = fields;
-    if width == 0 || height == 0 || max == 0 || max > 65535 {
-        return Err(Error::format(path, "PGM header: bad size or maxval"));
+    if !(1..=65535).contains(&max) {
+        return Err(header_err(&format!("maxval {max}, expected 1..=65535")));
     }
-    let n = width * height;
-    let pixels: Vec<u32> = if binary {
-        pos += 1; // the single whitespace after maxval
-        let per = if max > 255 { 2 } else { 1 };
-        let data = bytes.get(pos..).unwrap_or(&[]);
-        if data.len() < n * per {
-            return Err(Error::format(
-                path,
-                format!(
-                    "PGM data truncated: expected {} bytes, found {}",
-                    n * per,
-                    data.len()
+    let what = format!("{}: PGM image", path.display());
+    let n = limits::current().grid(&what, width, height)?;
+    let pixels: Vec<u32> =
+        if binary {
+            if !bytes.get(pos).is_some_and(|b| b.is_ascii_whitespace()) {
+                return Err(header_err("expected one whitespace byte after maxval"));
+            }
+            let data = &bytes[pos + 1..];
+            let per = if max > 255 { 2 } else { 1 };
+            let expected = n * per; // n is limited, so this cannot overflow
+            if data.len() != expected {
+                return Err(Error::format(
+                    path,
+                    format!(
+                    "PGM data: expected {expected} bytes for {width} × {height} pixels, found {}{}",
+                    data.len(),
+                    if data.len() > expected { " (trailing bytes)" } else { " (truncated)" }
                 ),
-            ));
-        }
-        if per == 1 {
-            data[..n].iter().map(|&b| u32::from(b)).collect()
+                ));
+            }
+            if per == 1 {
+                data.iter().map(|&b| u32::from(b)).collect()
+            } else {
+                data.chunks(2)
+                    .map(|c| u32::from(c[0]) << 8 | u32::from(c[1]))
+                    .collect()
+            }
         } else {
-            data[..2 * n]
-                .chunks(2)
-                .map(|c| u32::from(c[0]) << 8 | u32::from(c[1]))
-                .collect()
-        }
-    } else {
-        let text = std::str::from_utf8(&bytes[pos..])
-            .map_err(|_| Error::format(path, "ASCII PGM is not text"))?;
-        let v: Vec<u32> = text
-            .split_ascii_whitespace()
-            .map(|t| t.parse::<u32>())
-            .collect::<std::result::Result<_, _>>()
-            .map_err(|_| Error::format(path, "ASCII PGM: non-integer pixel"))?;
-        if v.len() < n {
-            return Err(Error::format(path, "ASCII PGM data truncated"));
-        }
-        v[..n].to_vec()
-    };
-    if pixels.iter().any(|&p| p > max as u32) {
-        return Err(Error::format(path, "PGM pixel above maxval"));
+            let text = std::str::from_utf8(&bytes[pos..])
+                .map_err(|_| Error::format(path, "ASCII PGM is not text"))?;
+            let mut v = Vec::with_capacity(n.min(text.len() / 2 + 1));
+            for t in text.split_ascii_whitespace() {
+                if v.len() == n {
+                    return Err(Error::format(
+                        path,
+                        format!("ASCII PGM: more than {width} × {height} pixels (trailing data)"),
+                    ));
+                }
+                v.push(t.parse::<u32>().map_err(|_| {
+                    Error::format(
+                        path,
+                        format!("ASCII PGM: pixel `{t}` is not a non-negative integer"),
+                    )
+                })?);
+            }
+            if v.len() < n {
+                return Err(Error::format(
+                    path,
+                    format!(
+                        "ASCII PGM data truncated: {} of {width} × {height} pixels",
+                        v.len()
+                    ),
+                ));
+            }
+            v
+        };
+    if let Some(p) = pixels.iter().find(|&&p| u64::from(p) > max) {
+        return Err(Error::format(
+            path,
+            format!("PGM pixel {p} above maxval {max}"),
+        ));
     }
     Ok(GreyImage {
-        width,
-        height,
+        width: width as usize,
+        height: height as usize,
         max: max as u32,
         pixels,
     })
@@ -354,13 +445,14 @@ pub fn load_map(yaml_path: &Path) -> Result<LoadedMap> {
             ),
         ));
     }
-    let img = read_image(&image_path)?;
-    let spec = GridSpec {
-        width: img.width,
-        height: img.height,
-        resolution: meta.resolution,
-        origin: Vec2::new(meta.origin[0], meta.origin[1]),
-    };
+    let img = decode_image(&image_path, &io::read_bytes(&image_path)?)?;
+    let spec = GridSpec::checked(
+        &image_path.display().to_string(),
+        img.width as u64,
+        img.height as u64,
+        meta.resolution,
+        Vec2::new(meta.origin[0], meta.origin[1]),
+    )?;
     let mut grid = Grid::filled(spec, 0.5);
     for row in 0..spec.height {
         for col in 0..spec.width {
@@ -495,6 +587,94 @@ mod tests {
         .unwrap();
         let m = load_map(&dir.path().join("m.yaml")).unwrap();
         assert_eq!(m.grid.data, vec![1.0, 0.5, 0.0]);
+    }
+
+    #[test]
+    fn pgm_headers_data_length_and_png_size_are_checked() {
+        let p = Path::new("m.pgm");
+        let pgm = |head: &str, data: &[u8]| {
+            let mut b = head.as_bytes().to_vec();
+            b.extend_from_slice(data);
+            decode_image(p, &b).map_err(|e| e.to_string())
+        };
+        // Overflowing or huge width × height: refused from the header.
+        for head in [
+            "P5\n4294967296 4294967296\n255\n",
+            "P5\n3 6148914691236517206\n255\n",
+            "P5\n9223372036854775808 1\n65535\n",
+            "P2\n99999999999999999999 1\n255\n",
+        ] {
+            let e = pgm(head, &[0; 12]).unwrap_err();
+            assert!(e.contains("m.pgm") && !e.contains('\n'), "{e}");
+        }
+        assert!(pgm("P5\n4294967296 4294967296\n255\n", &[])
+            .unwrap_err()
+            .contains("IRMODEL_MAX_GRID_CELLS"));
+        // Exact data length: trailing bytes and truncation are refused.
+        assert_eq!(
+            pgm("P5\n2 2\n255\n", &[0, 1, 2, 3]).unwrap().pixels,
+            [0, 1, 2, 3]
+        );
+        assert!(pgm("P5\n2 2\n255\n", &[0; 5])
+            .unwrap_err()
+            .contains("trailing"));
+        assert!(pgm("P5\n2 2\n255\n", &[0; 3])
+            .unwrap_err()
+            .contains("truncated"));
+        assert!(pgm("P5\n1 1\n65535\n", &[1, 2]).unwrap().pixels == [258]);
+        assert!(pgm("P2\n2 1\n9\n1 2 3\n", &[])
+            .unwrap_err()
+            .contains("trailing"));
+        assert!(pgm("P2\n2 1\n9\n1 2\n", &[]).is_ok());
+        // maxval 1..=65535, pixels within it, whitespace between tokens.
+        assert!(pgm("P5\n1 1\n0\n", &[0]).unwrap_err().contains("maxval"));
+        assert!(pgm("P5\n1 1\n65536\n", &[0, 0])
+            .unwrap_err()
+            .contains("maxval"));
+        assert!(pgm("P2\n1 1\n9\n10\n", &[])
+            .unwrap_err()
+            .contains("above maxval"));
+        assert!(pgm("P52 2\n255\n", &[0; 4]).is_err());
+        // A PNG's size is read before it is decoded.
+        let mut png = Vec::new();
+        image::GrayImage::new(300, 200)
+            .write_to(
+                &mut std::io::Cursor::new(&mut png),
+                image::ImageOutputFormat::Png,
+            )
+            .unwrap();
+        assert_eq!(decode_image(p, &png).unwrap().pixels.len(), 60_000);
+        let tiny = limits::Limits {
+            grid_cells: 1000,
+            ..Default::default()
+        };
+        assert!(tiny.grid("image", 300, 200).is_err());
+    }
+
+    #[test]
+    fn yaml_duplicates_resolution_and_origin_are_checked() {
+        let p = Path::new("m.yaml");
+        let ok = "image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n";
+        assert!(parse_map_yaml(p, ok).is_ok());
+        let e = parse_map_yaml(p, &format!("{ok}resolution: 0.1\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 4") && e.contains("twice") && e.contains("line 2"),
+            "{e}"
+        );
+        for bad in ["0", "-0.05", "1e300", "1e-300", "nan", "inf"] {
+            let text = ok.replace("0.05", bad);
+            let e = parse_map_yaml(p, &text).unwrap_err().to_string();
+            assert!(
+                e.contains("resolution") && e.contains("line 2"),
+                "{bad}: {e}"
+            );
+        }
+        let e = parse_map_yaml(p, &ok.replace("[0.0, 0.0", "[1e300, 0.0")).unwrap_err();
+        assert!(e.to_string().contains("origin"), "{e}");
+        let e = parse_map_yaml(p, &ok.replace("m.pgm", "")).unwrap_err();
+        assert!(e.to_string().contains("image"), "{e}");
     }
 
     #[test]

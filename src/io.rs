@@ -1,10 +1,11 @@
-//! Atomic file output (temp file + rename) and small read helpers, so an
-//! interrupted run never leaves a half-written file that a later run loads.
+//! Atomic file output (temp file + rename) and bounded read helpers, so an
+//! interrupted run never leaves a half-written file that a later run loads,
+//! and no input is read without a size limit.
 
 use crate::error::{Error, Result};
 use sha2::{Digest, Sha256};
 use std::fs;
-use std::io::Write;
+use std::io::{Read, Write};
 use std::path::Path;
 
 /// Writes `bytes` to `path` atomically: a sibling temp file is written,
@@ -203,9 +204,118 @@ pub fn check_version(path: &Path, found: u32, supported: u32) -> Result<()> {
     }
 }
 
-/// Reads a whole text file.
+/// Exactly `N` numbers in a TOML or JSON array. serde's `[f64; N]` lets
+/// TOML arrays carry extra elements (`size = [1.0, 0.8, 3.0]` would read as
+/// `[1.0, 0.8]`); this refuses any other length, naming the expected one.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Exact<const N: usize>(pub [f64; N]);
+
+impl<const N: usize> serde::Serialize for Exact<N> {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        self.0.as_slice().serialize(s)
+    }
+}
+
+impl<'de, const N: usize> serde::Deserialize<'de> for Exact<N> {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        struct Numbers<const N: usize>;
+        impl<'de, const N: usize> serde::de::Visitor<'de> for Numbers<N> {
+            type Value = Exact<N>;
+            fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+                write!(f, "an array of exactly {N} numbers")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(
+                self,
+                mut seq: A,
+            ) -> std::result::Result<Exact<N>, A::Error> {
+                let mut out = [0.0; N];
+                for (i, slot) in out.iter_mut().enumerate() {
+                    *slot = seq
+                        .next_element()?
+                        .ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+                }
+                let mut n = N;
+                while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    n += 1;
+                }
+                if n != N {
+                    return Err(serde::de::Error::invalid_length(n, &self));
+                }
+                Ok(Exact(out))
+            }
+        }
+        d.deserialize_seq(Numbers::<N>)
+    }
+}
+
+/// Reads a whole file, refusing more than the input-size limit
+/// ([`crate::limits`]): a regular file is refused from its length before
+/// reading, anything else (a pipe, `/dev/zero`) after reading one byte too many.
+pub fn read_bytes(path: &Path) -> Result<Vec<u8>> {
+    read_bounded(path, false)
+}
+
+/// Reads a whole text file (bounded as [`read_bytes`]); a NUL byte or
+/// invalid UTF-8 is refused, so a binary file or device fails at once.
 pub fn read_string(path: &Path) -> Result<String> {
-    fs::read_to_string(path).map_err(|e| Error::io(path, e))
+    let bytes = read_bounded(path, true)?;
+    String::from_utf8(bytes).map_err(|e| {
+        Error::format(
+            path,
+            format!(
+                "not UTF-8 text (invalid byte at offset {})",
+                e.utf8_error().valid_up_to()
+            ),
+        )
+    })
+}
+
+fn read_bounded(path: &Path, text: bool) -> Result<Vec<u8>> {
+    let limit = crate::limits::current().input_bytes;
+    let too_big = |n: String| {
+        Error::format(
+            path,
+            format!(
+                "{n} bytes exceeds the input limit of {limit} bytes (set {} to raise it)",
+                crate::limits::Quantity::InputBytes.env_var()
+            ),
+        )
+    };
+    let mut file = fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let meta = file.metadata().map_err(|e| Error::io(path, e))?;
+    if meta.is_dir() {
+        return Err(Error::format(path, "is a folder, expected a file"));
+    }
+    if meta.is_file() && meta.len() > limit {
+        return Err(too_big(meta.len().to_string()));
+    }
+    let mut out = Vec::with_capacity(if meta.is_file() {
+        meta.len() as usize
+    } else {
+        0
+    });
+    let mut chunk = vec![0u8; 64 * 1024];
+    loop {
+        let n = match file.read(&mut chunk) {
+            Ok(0) => break,
+            Ok(n) => n,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+            Err(e) => return Err(Error::io(path, e)),
+        };
+        if text {
+            if let Some(at) = chunk[..n].iter().position(|b| *b == 0) {
+                return Err(Error::format(
+                    path,
+                    format!("not a text file (NUL byte at offset {})", out.len() + at),
+                ));
+            }
+        }
+        if (out.len() + n) as u64 > limit {
+            return Err(too_big(format!("more than {limit}")));
+        }
+        out.extend_from_slice(&chunk[..n]);
+    }
+    Ok(out)
 }
 
 /// Reads and decodes a JSON file, naming the file and position on error.
@@ -222,6 +332,5 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
 
 /// SHA-256 of a file's content, as lowercase hex.
 pub fn file_sha256(path: &Path) -> Result<String> {
-    let bytes = fs::read(path).map_err(|e| Error::io(path, e))?;
-    Ok(sha256_hex(&bytes))
+    Ok(sha256_hex(&read_bytes(path)?))
 }

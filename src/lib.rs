@@ -32,6 +32,7 @@
 
 pub mod arena;
 pub mod commands;
+pub mod coverage;
 pub mod dataset;
 pub mod error;
 pub mod experiment;
@@ -40,6 +41,7 @@ pub mod geometry;
 pub mod grid;
 pub mod io;
 pub mod khepera;
+pub mod limits;
 pub mod mapping;
 pub mod metrics;
 pub mod model;

@@ -90,11 +90,19 @@ pub const DEFAULT_CALIBRATE_EVERY: usize = 50;
 impl MapConfig {
     /// Checks every setting; errors name the field.
     pub fn validate(&self) -> Result<()> {
-        crate::error::require_positive("resolution", self.resolution, " of metres")?;
+        crate::limits::check_resolution("resolution", self.resolution)?;
         if self.iterations == 0 {
             return Err(Error::field("iterations", "must be at least 1"));
         }
         Ok(())
+    }
+
+    /// The map's grid on `arena`, after [`MapConfig::validate`]; its size is
+    /// checked ([`Arena::checked_grid_spec`]), so callers can refuse bad
+    /// settings before loading or training a model.
+    pub fn grid_spec(&self, arena: &Arena) -> Result<GridSpec> {
+        self.validate()?;
+        arena.checked_grid_spec("resolution", self.resolution, self.margin_cells)
     }
 }
 
@@ -206,6 +214,35 @@ pub fn cells_in_reach(
     }
 }
 
+/// Checks the work of a survey before it starts: a local map of `radius`
+/// at the map's resolution covers at most (2⌈R/res⌉ + 1)² cells, within the
+/// local-map limit, and iterations × that many cell updates are stored,
+/// within the update limit ([`crate::limits`]).
+pub fn check_survey_size(config: &MapConfig, radius: f64) -> Result<()> {
+    let l = crate::limits::current();
+    let side = crate::limits::count((radius / config.resolution).ceil())
+        .and_then(|n| n.checked_mul(2)?.checked_add(1))
+        .unwrap_or(u64::MAX);
+    let what = format!(
+        "local map of radius {radius} m at `resolution` {} m",
+        config.resolution
+    );
+    let cells = l.check(
+        crate::limits::Quantity::LocalCells,
+        &what,
+        crate::limits::Size::product(&[side, side]),
+    )?;
+    l.check(
+        crate::limits::Quantity::Updates,
+        &format!(
+            "`iterations` {} × up to {cells} cells per local map",
+            config.iterations
+        ),
+        crate::limits::Size::product(&[config.iterations as u64, cells as u64]),
+    )?;
+    Ok(())
+}
+
 /// Runs the robot in `arena` for `config.iterations` sensing iterations and
 /// turns every reading into a local map with `model` (one batched call per
 /// reading). `progress` is called after every iteration with its number.
@@ -215,8 +252,9 @@ pub fn survey<M: InverseModel>(
     config: &MapConfig,
     mut progress: impl FnMut(usize),
 ) -> Result<Survey> {
-    config.validate()?;
-    let spec = arena.grid_spec(config.resolution, config.margin_cells);
+    let spec = config.grid_spec(arena)?;
+    let radius = model.radius_m();
+    check_survey_size(config, radius)?;
     let start = random_free_pose(arena, 0.02, &mut rng_for(config.seed, stream::START))?;
     let mut robot = Explorer::new(
         arena,
@@ -225,7 +263,6 @@ pub fn survey<M: InverseModel>(
         config.explore,
         config.seed,
     );
-    let radius = model.radius_m();
     let mut local = Vec::new();
     let mut out = Survey {
         spec,

@@ -143,6 +143,61 @@ fn corrupted_or_missing_model_file_is_a_clear_error() {
 }
 
 #[test]
+fn trailing_bytes_and_an_edited_layout_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    saved_model(dir.path());
+    let path = dir.path().join("model.bpk");
+    let meta_path = dir.path().join("metadata.json");
+    let good = std::fs::read(&path).unwrap();
+    let good_meta: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&meta_path).unwrap()).unwrap();
+    let load = || InverseSensorModel::load(dir.path()).map_err(|e| e.to_string());
+    assert!(load().is_ok());
+
+    // Trailing bytes, with the hash updated to match: refused by length.
+    let mut longer = good.clone();
+    longer.extend_from_slice(&[0u8; 16]);
+    std::fs::write(&path, &longer).unwrap();
+    let mut meta = good_meta.clone();
+    let sha = irmodel::io::sha256_hex(&longer);
+    meta["model_sha256"] = sha.clone().into();
+    std::fs::write(&meta_path, meta.to_string()).unwrap();
+    let e = load().unwrap_err();
+    assert!(
+        e.contains("layout_sha256"),
+        "the layout is tied to the old weights: {e}"
+    );
+    let layout = serde_json::from_value(meta["layout"].clone()).unwrap();
+    meta["layout_sha256"] = model::layout_sha256(&sha, &layout).into();
+    std::fs::write(&meta_path, meta.to_string()).unwrap();
+    let e = load().unwrap_err();
+    assert!(e.contains("model.bpk") && e.contains("trailing"), "{e}");
+    std::fs::write(&path, &good).unwrap();
+
+    // R edited consistently in `layout` and `spec`: the layout no longer
+    // matches the weights' hash.
+    let mut meta = good_meta.clone();
+    meta["layout"]["radius_m"] = 0.07.into();
+    meta["spec"]["radius_m"] = 0.07.into();
+    std::fs::write(&meta_path, meta.to_string()).unwrap();
+    let e = load().unwrap_err();
+    assert!(e.contains("layout_sha256"), "{e}");
+
+    // Local maps that would need terabytes: refused by the local-map limit.
+    for (key, value) in [("cell_m", 1e-7), ("radius_m", 1000.0)] {
+        let mut meta = good_meta.clone();
+        meta["layout"][key] = value.into();
+        meta["spec"][key] = value.into();
+        std::fs::write(&meta_path, meta.to_string()).unwrap();
+        let e = load().unwrap_err();
+        assert!(e.contains("IRMODEL_MAX_LOCAL_CELLS"), "{e}");
+        assert!(!e.contains('\n'));
+    }
+    std::fs::write(&meta_path, good_meta.to_string()).unwrap();
+    assert!(load().is_ok());
+}
+
+#[test]
 fn same_seed_same_weights() {
     let (d, a) = dataset();
     let a1 = model::train(d, a, &quick(3000), &irmodel::progress::Silent).unwrap();

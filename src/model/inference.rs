@@ -10,6 +10,8 @@ use crate::geometry::Vec2;
 use crate::io;
 use crate::khepera::{IrReading, IR_MAX, N_SENSORS};
 use burn::module::Module;
+use burn::store::ModuleRecord;
+use burn::tensor::Bytes;
 use burn::tensor::Device;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
@@ -57,7 +59,7 @@ impl InverseSensorModel {
             ));
         }
         let model_path = dir.join(name);
-        let bytes = std::fs::read(&model_path).map_err(|e| Error::io(&model_path, e))?;
+        let bytes = io::read_bytes(&model_path)?;
         let model_hash = io::sha256_hex(&bytes);
         if model_hash != metadata.model_sha256 {
             return Err(Error::format(
@@ -65,27 +67,14 @@ impl InverseSensorModel {
                 format!("SHA-256 {model_hash} does not match metadata.json: the file is corrupted or belongs to another model"),
             ));
         }
+        if metadata.layout_sha256 != super::layout_sha256(&model_hash, &metadata.layout) {
+            return Err(Error::format(
+                &meta_path,
+                "`layout_sha256` does not match the layout and the weights: the layout (R, cell size or inputs) was changed after training",
+            ));
+        }
         let device = inference_device();
-        // burn returns errors for malformed files; the guard keeps any panic
-        // on unforeseen input from escaping as a crash.
-        let loaded = catch_unwind(AssertUnwindSafe(|| {
-            InverseSensorNet::blank(&device).try_load_file(&model_path)
-        }));
-        let net = match loaded {
-            Ok(Ok(net)) => net,
-            Ok(Err(e)) => {
-                return Err(Error::format(
-                    &model_path,
-                    format!("not a valid burn model file: {e}"),
-                ))
-            }
-            Err(_) => {
-                return Err(Error::format(
-                    &model_path,
-                    "not a valid burn model file (the loader failed)",
-                ))
-            }
-        };
+        let net = decode_net(&model_path, bytes, &device)?;
         let shapes = net.weight_shapes();
         if shapes != [[N_INPUTS, N_HIDDEN], [N_HIDDEN, 1]] {
             return Err(Error::format(
@@ -163,6 +152,29 @@ pub fn local_maps_csv(cells: &[Vec2], maps: &[Vec<f64>]) -> String {
         }
     }
     out
+}
+
+/// Decodes a burnpack file's `bytes` into the network, refusing anything
+/// but exactly the bytes burn writes for it (trailing data included).
+fn decode_net(path: &Path, bytes: Vec<u8>, device: &Device) -> Result<InverseSensorNet> {
+    let len = bytes.len();
+    let bad = |e: String| Error::format(path, format!("not a valid burn model file: {e}"));
+    // burn returns errors for malformed files; the guard keeps any panic
+    // on unforeseen input from escaping as a crash.
+    let loaded = catch_unwind(AssertUnwindSafe(|| {
+        let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes))?;
+        let net = InverseSensorNet::blank(device).try_load_record(record)?;
+        let again = net.clone().into_record().into_bytes()?.len();
+        Ok::<_, burn::store::RecordError>((net, again))
+    }));
+    match loaded {
+        Ok(Ok((net, again))) if again == len => Ok(net),
+        Ok(Ok((_, again))) => Err(bad(format!(
+            "{len} bytes, but the network it holds takes {again} (trailing or missing data)"
+        ))),
+        Ok(Err(e)) => Err(bad(e.to_string())),
+        Err(_) => Err(bad("the loader failed".into())),
+    }
 }
 
 /// Parses one reading: 8 integers 0..=1023 separated by commas and/or spaces.

@@ -44,16 +44,28 @@ impl Default for LocalMapSpec {
 }
 
 impl LocalMapSpec {
-    /// Checks that R and the cell size are positive, finite and sensible.
-    pub fn validate(&self) -> crate::Result<()> {
+    /// Checks that R and the cell size are positive, finite and sensible,
+    /// and that the disc's lattice, (2⌊R/cell⌋ + 1)² cells, is within the
+    /// local-map limit ([`crate::limits`]); returns that lattice size.
+    pub fn validate(&self) -> crate::Result<usize> {
         let ok = |v: f64| v.is_finite() && v > 0.0;
         if !ok(self.radius_m) || !ok(self.cell_m) || self.cell_m > self.radius_m {
             return Err(crate::Error::invalid(format!(
-                "local map: radius {} m and cell {} m must be positive with cell ≤ radius",
+                "local map: `radius_m` {} and `cell_m` {} must be positive with cell ≤ radius",
                 self.radius_m, self.cell_m
             )));
         }
-        Ok(())
+        let side = crate::limits::count((self.radius_m / self.cell_m).floor())
+            .and_then(|n| n.checked_mul(2)?.checked_add(1))
+            .unwrap_or(u64::MAX);
+        crate::limits::current().check(
+            crate::limits::Quantity::LocalCells,
+            &format!(
+                "local map of radius {} m in cells of {} m",
+                self.radius_m, self.cell_m
+            ),
+            crate::limits::Size::product(&[side, side]),
+        )
     }
 
     /// Centres of the lattice cells (i·cell, j·cell) within R of the robot

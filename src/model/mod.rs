@@ -83,6 +83,9 @@ pub struct ModelMetadata {
     pub model_file: String,
     /// SHA-256 of `model_file`; checked on load.
     pub model_sha256: String,
+    /// [`layout_sha256`] of `model_sha256` and `layout`: ties the inputs
+    /// to the weights, so a layout edited after training (say, R) is refused.
+    pub layout_sha256: String,
     /// The training settings (learning rate, momentum, block D, target, seed, …).
     #[serde(flatten)]
     pub training: TrainConfig,
@@ -105,6 +108,7 @@ impl ModelMetadata {
             format_version: METADATA_VERSION,
             architecture: network::ARCHITECTURE.into(),
             layout: FeatureLayout::for_spec(&o.config.spec),
+            layout_sha256: layout_sha256(&model_sha256, &FeatureLayout::for_spec(&o.config.spec)),
             model_file: MODEL_FILE.into(),
             model_sha256,
             training: o.config.clone(),
@@ -119,4 +123,11 @@ impl ModelMetadata {
             dataset: o.dataset.clone(),
         }
     }
+}
+
+/// SHA-256 of the weights' hash followed by the layout's JSON: what
+/// `metadata.json` records as `layout_sha256`.
+pub fn layout_sha256(model_sha256: &str, layout: &FeatureLayout) -> String {
+    let json = serde_json::to_string(layout).unwrap_or_default();
+    crate::io::sha256_hex(format!("{model_sha256}\n{json}").as_bytes())
 }
