@@ -278,7 +278,9 @@ pub fn cells_along(extent: f64, resolution: f64) -> Option<u64> {
 
 /// A non-negative finite float that is a whole count below 2^53, as an integer.
 pub fn count(x: f64) -> Option<u64> {
-    (0.0..9_007_199_254_740_992.0).contains(&x).then_some(x as u64)
+    (0.0..9_007_199_254_740_992.0)
+        .contains(&x)
+        .then_some(x as u64)
 }
 
 /// Checks a cell side `value` (m) given as `field`.
