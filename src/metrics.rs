@@ -77,7 +77,7 @@ pub fn augmented_occupancy(map: &ProbabilityGrid, ideal: &Grid<CellClass>) -> f6
     scored(map, ideal)
         .filter(|&(_, t)| t == 0.0)
         .map(|(m, _)| m)
-        .sum()
+        .fold(0.0, |a, b| a + b) // not `sum`: an empty sum is −0.0
 }
 
 /// Mean binary cross-entropy (nats per cell) of M against M_I over B ∪ P:
@@ -325,7 +325,7 @@ pub fn safety(route_cells: &[(usize, usize)], dist_m: &Grid<f64>, gamma: f64, un
             );
             gamma.powf(-dist_m.get(c, r) / unit_m)
         })
-        .sum()
+        .fold(0.0, |a, b| a + b) // not `sum`: an empty sum is −0.0
 }
 
 #[cfg(test)]

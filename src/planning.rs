@@ -194,7 +194,7 @@ pub fn route_length_m(route: &Route, resolution: f64) -> f64 {
                 1.0
             }
         })
-        .sum();
+        .fold(0.0, |a, b| a + b); // not `sum`: an empty sum is −0.0
     cells * resolution
 }
 
@@ -545,6 +545,15 @@ mod tests {
         seen.dedup();
         assert_eq!(seen.len(), route.cells.len(), "route revisits a cell");
         assert_eq!(route.cost, route_cost(g, &route.cells));
+    }
+
+    #[test]
+    fn a_route_of_one_cell_has_length_plus_zero() {
+        let g = grid_from_rows(&[&[0.2, 0.2]]);
+        let route = astar(&g, (1, 0), (1, 0), Connectivity::Eight).unwrap();
+        let len = route_length_m(&route, 0.1);
+        assert!(len == 0.0 && len.is_sign_positive(), "{len}");
+        assert_eq!(serde_json::json!(len).to_string(), "0.0");
     }
 
     #[test]
