@@ -50,5 +50,6 @@ pub mod plot;
 pub mod progress;
 pub mod rng;
 pub mod sonar;
+pub mod staged;
 
 pub use error::{Error, Result};
