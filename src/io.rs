@@ -7,10 +7,36 @@ use sha2::{Digest, Sha256};
 use std::fs;
 use std::io::{Read, Write};
 use std::path::Path;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::OnceLock;
+
+/// Test hook: the number of [`write_atomic`] calls that succeed before
+/// every later one fails (unset: none fails).
+static FAIL_AFTER_WRITES: OnceLock<u64> = OnceLock::new();
+static WRITES: AtomicU64 = AtomicU64::new(0);
+
+/// Test hook for failure injection: after `n` more successful atomic
+/// writes, every write of this process fails, as a full disk would. The
+/// command layer sets it from `IRMODEL_FAIL_AFTER_WRITES`, so tests can
+/// check that a run failing half-way leaves earlier outputs untouched.
+/// Returns false if it was already set.
+pub fn fail_after_writes(n: u64) -> bool {
+    FAIL_AFTER_WRITES
+        .set(WRITES.load(Ordering::SeqCst) + n)
+        .is_ok()
+}
 
 /// Writes `bytes` to `path` atomically: a sibling temp file is written,
 /// flushed to disk and renamed over `path`. Parent folders are created.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    if let Some(&n) = FAIL_AFTER_WRITES.get() {
+        if WRITES.fetch_add(1, Ordering::SeqCst) >= n {
+            return Err(Error::io(
+                path,
+                std::io::Error::other("injected write failure (IRMODEL_FAIL_AFTER_WRITES)"),
+            ));
+        }
+    }
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),

@@ -412,18 +412,14 @@ pub fn train(
 /// `metadata.json` (so a folder with metadata is complete). Every file is
 /// written to a temporary name and renamed.
 pub fn save(outcome: &TrainOutcome, dir: &Path) -> Result<ModelMetadata> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let model_path = dir.join(MODEL_FILE);
-    let tmp = dir.join(format!(".{MODEL_FILE}.tmp{}", std::process::id()));
-    outcome
+    let bytes = outcome
         .model
         .clone()
-        .save_file(&tmp)
+        .into_record()
+        .into_bytes()
         .map_err(|e| Error::format(&model_path, format!("cannot save the model: {e}")))?;
-    std::fs::rename(&tmp, &model_path).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        Error::io(&model_path, e)
-    })?;
+    io::write_atomic(&model_path, &bytes)?;
 
     let mut csv = String::from("step,block_mse\n");
     for (s, m) in &outcome.curve {
@@ -431,7 +427,7 @@ pub fn save(outcome: &TrainOutcome, dir: &Path) -> Result<ModelMetadata> {
     }
     io::write_string(&dir.join(CURVE_CSV), &csv)?;
 
-    let metadata = ModelMetadata::new(outcome, io::file_sha256(&model_path)?);
+    let metadata = ModelMetadata::new(outcome, io::sha256_hex(&bytes));
     io::write_json(&dir.join(METADATA_FILE), &metadata)?;
     Ok(metadata)
 }
