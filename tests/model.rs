@@ -120,7 +120,10 @@ fn corrupted_or_missing_model_file_is_a_clear_error() {
         good[..good.len() / 2].to_vec(),
     ] {
         std::fs::write(&path, &bytes).unwrap();
-        meta["model_sha256"] = irmodel::io::sha256_hex(&bytes).into();
+        let sha = irmodel::io::sha256_hex(&bytes);
+        let layout = serde_json::from_value(meta["layout"].clone()).unwrap();
+        meta["layout_sha256"] = model::layout_sha256(&sha, &layout).into();
+        meta["model_sha256"] = sha.into();
         std::fs::write(&meta_path, meta.to_string()).unwrap();
         let e = InverseSensorModel::load(dir.path())
             .unwrap_err()
