@@ -1,0 +1,778 @@
+//! Issue 14: malformed, hostile or edge-case input, one case per class of
+//! the issue (and every instance it lists). Each failing case must exit
+//! non-zero with exactly one line on stderr, no panic, and leave every file
+//! of the fixture folder — including earlier good outputs — byte-identical.
+//! A few cases are about outputs of successful runs (no stale files, no
+//! `-0.0`, byte-identical reruns); they are tests of their own below.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use std::sync::OnceLock;
+
+fn irmodel(args: &[&str], env: &[(&str, &str)], cwd: &Path) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_irmodel"));
+    c.args(args).current_dir(cwd);
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().expect("runs")
+}
+
+fn ok(args: &[&str], cwd: &Path) -> String {
+    let o = irmodel(args, &[], cwd);
+    assert!(
+        o.status.success(),
+        "{args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    String::from_utf8(o.stdout).unwrap()
+}
+
+/// Every file and folder under `dir`, with the bytes of each file.
+fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Option<Vec<u8>>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            let p = e.path();
+            let rel = p.strip_prefix(dir).unwrap().to_path_buf();
+            if p.is_dir() {
+                out.insert(rel, None);
+                stack.push(p);
+            } else {
+                out.insert(rel, Some(std::fs::read(&p).unwrap()));
+            }
+        }
+    }
+    out
+}
+
+/// A PGM with a binary header and `data`.
+fn pgm(header: &str, data: &[u8]) -> Vec<u8> {
+    let mut b = header.as_bytes().to_vec();
+    b.extend_from_slice(data);
+    b
+}
+
+fn map_yaml(image: &str, resolution: &str) -> String {
+    format!("image: {image}\nresolution: {resolution}\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n")
+}
+
+/// The fixture folder: a tiny dataset and model, good outputs of every
+/// command that writes a folder, and the malformed files of the cases.
+fn fixture() -> &'static Path {
+    static DIR: OnceLock<tempfile::TempDir> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let tmp = tempfile::tempdir().unwrap();
+        let d = tmp.path();
+        let w = |name: &str, bytes: &[u8]| {
+            let p = d.join(name);
+            std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+            std::fs::write(p, bytes).unwrap();
+        };
+        ok(&["dataset", "--points", "6", "--rotations", "4", "--out", "ds"], d);
+        ok(
+            &[
+                "train",
+                "--dataset",
+                "ds",
+                "--out",
+                "model",
+                "--max-steps",
+                "400",
+                "--block",
+                "200",
+            ],
+            d,
+        );
+        ok(&["map", "--model", "model", "--iterations", "30", "--out", "good-map"], d);
+        w(
+            "t2.toml",
+            b"model = \"model\"\ndataset = \"ds\"\nrules = [\"bayes\", \"j5\"]\niterations = 30\nresolution = 0.01\n[pairs]\ncount = 2\n",
+        );
+        ok(
+            &["experiment", "table2", "--config", "t2.toml", "--seeds", "1", "--out", "good-t2"],
+            d,
+        );
+        // Images and maps.
+        w("overflow1.pgm", &pgm("P5\n4294967296 4294967296\n255\n", &[7; 12]));
+        w("overflow2.pgm", &pgm("P5\n3 6148914691236517206\n255\n", &[7; 12]));
+        w("overflow3.pgm", &pgm("P5\n9223372036854775808 1\n65535\n", &[7; 12]));
+        for k in 1..=3 {
+            w(&format!("overflow{k}.yaml"), map_yaml(&format!("overflow{k}.pgm"), "0.05").as_bytes());
+        }
+        w("trailing.pgm", &pgm("P5\n2 2\n255\n", &[0, 0, 0, 0, 9]));
+        w("trailing.yaml", map_yaml("trailing.pgm", "0.05").as_bytes());
+        w("one.pgm", &pgm("P5\n1 1\n255\n", &[255]));
+        w("one-pixel.yaml", map_yaml("one.pgm", "0.005").as_bytes());
+        w("coarse.yaml", map_yaml("one.pgm", "1e300").as_bytes());
+        w(
+            "dup.yaml",
+            format!("{}resolution: 0.01\n", map_yaml("one.pgm", "0.05")).as_bytes(),
+        );
+        // Arenas.
+        w("huge.toml", b"name = 'huge'\nsize = [1e9, 1e9]\n");
+        w("three.toml", b"name = 't'\nsize = [1.0, 0.8, 3.0]\n");
+        // Configs.
+        let t2 = |name: &str, extra: &str| {
+            w(
+                name,
+                format!("model = \"no-model\"\ndataset = \"no-ds\"\n{extra}\n").as_bytes(),
+            )
+        };
+        t2("t2-iter.toml", "iterations = 1000000000000");
+        t2("t2-pairs0.toml", "[pairs]\ncount = 0");
+        t2("t2-duprules.toml", "rules = [\"bayes\", \"bayes\", \"j1\"]");
+        t2("t2-res0.toml", "resolution = 0.0");
+        t2("t2-resneg.toml", "resolution = -0.005");
+        t2("t2-resnan.toml", "resolution = nan");
+        t2("t2-clamp.toml", "clamp = [0.9, 0.1]");
+        w("t1-margin.toml", b"margin_cells = 100000\n");
+        w("t1-res.toml", b"resolution_m = 0.0001\n");
+        w("t1-res0.toml", b"resolution_m = 0.0\n");
+        // A pose file of the poses.
+        w("p.csv", b"x,y,theta_deg\n0.1,0.1,0\n");
+        // Datasets: rows outside the walls / inside the L; a swapped arena;
+        // poses.csv without a manifest.
+        let csv = std::fs::read_to_string(d.join("ds/poses.csv")).unwrap();
+        let manifest = std::fs::read_to_string(d.join("ds/manifest.json")).unwrap();
+        let moved = |x: &str, y: &str| {
+            let mut lines: Vec<String> = csv.lines().map(String::from).collect();
+            let mut f: Vec<String> = lines[2].split(',').map(String::from).collect();
+            f[2] = x.into();
+            f[3] = y.into();
+            lines[2] = f.join(",");
+            lines.join("\n") + "\n"
+        };
+        w("ds-outside/poses.csv", moved("1.5", "0.2").as_bytes());
+        w("ds-outside/manifest.json", manifest.as_bytes());
+        w("ds-inside/poses.csv", moved("0.22", "0.3").as_bytes());
+        w("ds-inside/manifest.json", manifest.as_bytes());
+        w("ds-swapped/poses.csv", csv.as_bytes());
+        w(
+            "ds-swapped/manifest.json",
+            manifest
+                .replacen("\"arena\": \"l-obstacle\"", "\"arena\": \"khepera-maze\"", 1)
+                .as_bytes(),
+        );
+        w("ds-nomanifest/poses.csv", csv.as_bytes());
+        // Models: R edited consistently; trailing bytes (hashes updated);
+        // local maps of terabytes.
+        let meta: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(d.join("model/metadata.json")).unwrap()).unwrap();
+        let bpk = std::fs::read(d.join("model/model.bpk")).unwrap();
+        let model = |name: &str, meta: &serde_json::Value, bpk: &[u8]| {
+            w(&format!("{name}/metadata.json"), meta.to_string().as_bytes());
+            w(&format!("{name}/model.bpk"), bpk);
+        };
+        let mut m = meta.clone();
+        m["layout"]["radius_m"] = 0.07.into();
+        m["spec"]["radius_m"] = 0.07.into();
+        model("model-r", &m, &bpk);
+        for (name, key, v) in [("model-cell", "cell_m", 1e-7), ("model-radius", "radius_m", 1000.0)] {
+            let mut m = meta.clone();
+            m["layout"][key] = v.into();
+            m["spec"][key] = v.into();
+            model(name, &m, &bpk);
+        }
+        let mut longer = bpk.clone();
+        longer.extend_from_slice(&[0; 8]);
+        let sha = irmodel::io::sha256_hex(&longer);
+        let layout = serde_json::from_value(meta["layout"].clone()).unwrap();
+        let mut m = meta.clone();
+        m["layout_sha256"] = irmodel::model::layout_sha256(&sha, &layout).into();
+        m["model_sha256"] = sha.into();
+        model("model-trailing", &m, &longer);
+        tmp
+    })
+    .path()
+}
+
+/// One failing case: arguments, environment, and a piece of the message.
+struct Case {
+    class: &'static str,
+    args: &'static [&'static str],
+    env: &'static [(&'static str, &'static str)],
+    expect: &'static str,
+}
+
+const fn case(class: &'static str, args: &'static [&'static str], expect: &'static str) -> Case {
+    Case {
+        class,
+        args,
+        env: &[],
+        expect,
+    }
+}
+
+const FAIL_1: &[(&str, &str)] = &[("IRMODEL_FAIL_AFTER_WRITES", "1")];
+const FAIL_3: &[(&str, &str)] = &[("IRMODEL_FAIL_AFTER_WRITES", "3")];
+
+const CASES: &[Case] = &[
+    // --- Panics and aborts: sizes checked before allocating.
+    case(
+        "PGM width × height overflow (plan)",
+        &[
+            "plan",
+            "--map",
+            "overflow1.yaml",
+            "--start",
+            "0.1,0.1",
+            "--goal",
+            "0.2,0.2",
+        ],
+        "IRMODEL_MAX_GRID_CELLS",
+    ),
+    case(
+        "PGM width × height overflow (score)",
+        &["score", "--map", "overflow2.yaml", "--arena", "l-obstacle"],
+        "IRMODEL_MAX_GRID_CELLS",
+    ),
+    case(
+        "PGM width × height overflow (sense)",
+        &["sense", "--arena", "overflow3.yaml", "--pose", "0.1,0.1,0"],
+        "IRMODEL_MAX_GRID_CELLS",
+    ),
+    case(
+        "arena of terabytes (map)",
+        &[
+            "map",
+            "--arena",
+            "huge.toml",
+            "--model",
+            "model",
+            "--out",
+            "good-map",
+        ],
+        "size",
+    ),
+    case(
+        "resolution needing terabytes (map)",
+        &[
+            "map",
+            "--arena",
+            "lab-15x20",
+            "--resolution",
+            "0.0001",
+            "--model",
+            "model",
+            "--out",
+            "good-map",
+        ],
+        "IRMODEL_MAX_GRID_CELLS",
+    ),
+    case(
+        "iterations × cells (table2)",
+        &[
+            "experiment",
+            "table2",
+            "--config",
+            "t2-iter.toml",
+            "--out",
+            "good-t2",
+        ],
+        "IRMODEL_MAX_UPDATES",
+    ),
+    case(
+        "margin cells (table1)",
+        &[
+            "experiment",
+            "table1",
+            "--config",
+            "t1-margin.toml",
+            "--out",
+            "good-t2",
+        ],
+        "IRMODEL_MAX_GRID_CELLS",
+    ),
+    case(
+        "fine resolution (table1)",
+        &[
+            "experiment",
+            "table1",
+            "--config",
+            "t1-res.toml",
+            "--out",
+            "good-t2",
+        ],
+        "IRMODEL_MAX_GRID_CELLS",
+    ),
+    case(
+        "model local map of tiny cells",
+        &[
+            "local-map",
+            "--model",
+            "model-cell",
+            "--ir",
+            "1,2,3,4,5,6,7,8",
+        ],
+        "IRMODEL_MAX_LOCAL_CELLS",
+    ),
+    case(
+        "model local map of huge radius",
+        &[
+            "local-map",
+            "--model",
+            "model-radius",
+            "--ir",
+            "1,2,3,4,5,6,7,8",
+        ],
+        "IRMODEL_MAX_LOCAL_CELLS",
+    ),
+    case(
+        "unbounded read",
+        &["sense", "--poses", "/dev/zero"],
+        "/dev/zero",
+    ),
+    case(
+        "iterations reserved up front (map)",
+        &[
+            "map",
+            "--iterations",
+            "100000000",
+            "--model",
+            "model",
+            "--out",
+            "good-map",
+        ],
+        "IRMODEL_MAX_UPDATES",
+    ),
+    case(
+        "block reserved up front (train)",
+        &[
+            "train",
+            "--dataset",
+            "ds",
+            "--block",
+            "100000000",
+            "--out",
+            "model",
+        ],
+        "IRMODEL_MAX_BLOCK",
+    ),
+    Case {
+        class: "limits are configurable",
+        args: &["sense", "--arena", "trailing.yaml", "--pose", "0.01,0.01,0"],
+        env: &[("IRMODEL_MAX_INPUT_BYTES", "10")],
+        expect: "IRMODEL_MAX_INPUT_BYTES",
+    },
+    Case {
+        class: "a bad limit value",
+        args: &["fuse", "--rule", "j2", "0.5"],
+        env: &[("IRMODEL_MAX_GRID_CELLS", "lots")],
+        expect: "IRMODEL_MAX_GRID_CELLS",
+    },
+    // --- Silent garbage.
+    case(
+        "prior conflicts with the rule's",
+        &[
+            "fuse",
+            "--rule",
+            "bayes:0.3",
+            "--prior",
+            "0.6",
+            "0.5",
+            "0.6",
+        ],
+        "prior",
+    ),
+    case(
+        "absurd heading",
+        &["sense", "--pose", "0.3,0.3,1e308"],
+        "heading",
+    ),
+    case(
+        "resolution 1e-300 (map)",
+        &[
+            "map",
+            "--resolution",
+            "1e-300",
+            "--model",
+            "model",
+            "--out",
+            "good-map",
+        ],
+        "resolution",
+    ),
+    case(
+        "ROS map resolution 1e300 as arena",
+        &["sense", "--arena", "coarse.yaml", "--pose", "0.1,0.1,0"],
+        "resolution",
+    ),
+    case(
+        "map of one pixel scored",
+        &["score", "--map", "one-pixel.yaml", "--arena", "l-obstacle"],
+        "does not cover",
+    ),
+    case(
+        "map of another arena scored",
+        &[
+            "score",
+            "--map",
+            "good-map/map.yaml",
+            "--arena",
+            "lab-15x20",
+        ],
+        "does not cover",
+    ),
+    case(
+        "map of another arena planned",
+        &[
+            "plan",
+            "--map",
+            "good-map/map.yaml",
+            "--arena",
+            "lab-15x20",
+            "--start",
+            "0.1,0.1",
+            "--goal",
+            "0.5,0.5",
+        ],
+        "does not cover",
+    ),
+    case(
+        "arena size of three numbers",
+        &["sense", "--arena", "three.toml", "--pose", "0.5,0.5,0"],
+        "exactly 2",
+    ),
+    case(
+        "duplicate map.yaml key",
+        &["score", "--map", "dup.yaml", "--arena", "l-obstacle"],
+        "twice",
+    ),
+    case(
+        "PGM trailing bytes",
+        &["score", "--map", "trailing.yaml", "--arena", "l-obstacle"],
+        "trailing",
+    ),
+    case(
+        "dataset pose outside the walls",
+        &["train", "--dataset", "ds-outside", "--out", "model"],
+        "outside the walls",
+    ),
+    case(
+        "dataset pose inside an obstacle",
+        &["train", "--dataset", "ds-inside", "--out", "model"],
+        "inside an obstacle",
+    ),
+    case(
+        "mistyped dataset path",
+        &["train", "--dataset", "ds-mistyped", "--out", "model"],
+        "ds-mistyped",
+    ),
+    case(
+        "poses.csv without manifest.json",
+        &["train", "--dataset", "ds-nomanifest", "--out", "model"],
+        "manifest.json",
+    ),
+    case(
+        "model layout edited consistently",
+        &["local-map", "--model", "model-r", "--ir", "1,2,3,4,5,6,7,8"],
+        "layout_sha256",
+    ),
+    case(
+        "model.bpk with trailing bytes",
+        &[
+            "local-map",
+            "--model",
+            "model-trailing",
+            "--ir",
+            "1,2,3,4,5,6,7,8",
+        ],
+        "trailing",
+    ),
+    case(
+        "no pairs (table2)",
+        &[
+            "experiment",
+            "table2",
+            "--config",
+            "t2-pairs0.toml",
+            "--out",
+            "good-t2",
+        ],
+        "count",
+    ),
+    case(
+        "duplicate rules (table2)",
+        &[
+            "experiment",
+            "table2",
+            "--config",
+            "t2-duprules.toml",
+            "--out",
+            "good-t2",
+        ],
+        "twice",
+    ),
+    // --- Runs that destroy good results (a write fails half-way).
+    Case {
+        class: "failing train over a good model",
+        args: &[
+            "train",
+            "--dataset",
+            "ds",
+            "--out",
+            "model",
+            "--max-steps",
+            "400",
+            "--block",
+            "200",
+            "--seed",
+            "2",
+        ],
+        env: FAIL_1,
+        expect: "injected",
+    },
+    Case {
+        class: "failing dataset over a good one",
+        args: &[
+            "dataset",
+            "--points",
+            "6",
+            "--rotations",
+            "4",
+            "--seed",
+            "3",
+            "--out",
+            "ds",
+        ],
+        env: FAIL_1,
+        expect: "injected",
+    },
+    Case {
+        class: "failing map over a good one",
+        args: &[
+            "map",
+            "--model",
+            "model",
+            "--iterations",
+            "30",
+            "--seed",
+            "2",
+            "--out",
+            "good-map",
+        ],
+        env: FAIL_3,
+        expect: "injected",
+    },
+    Case {
+        class: "failing table2 over a good one",
+        args: &[
+            "experiment",
+            "table2",
+            "--config",
+            "t2.toml",
+            "--seeds",
+            "1",
+            "--out",
+            "good-t2",
+        ],
+        env: FAIL_3,
+        expect: "injected",
+    },
+    // --- Wrong messages: the field, not a downstream symptom.
+    case(
+        "resolution 0 names the field",
+        &[
+            "experiment",
+            "table2",
+            "--config",
+            "t2-res0.toml",
+            "--out",
+            "good-t2",
+        ],
+        "`resolution`",
+    ),
+    case(
+        "negative resolution names the field",
+        &[
+            "experiment",
+            "table2",
+            "--config",
+            "t2-resneg.toml",
+            "--out",
+            "good-t2",
+        ],
+        "`resolution`",
+    ),
+    case(
+        "NaN resolution names the field",
+        &[
+            "experiment",
+            "table2",
+            "--config",
+            "t2-resnan.toml",
+            "--out",
+            "good-t2",
+        ],
+        "`resolution`",
+    ),
+    case(
+        "table1 resolution 0 names the field",
+        &[
+            "experiment",
+            "table1",
+            "--config",
+            "t1-res0.toml",
+            "--out",
+            "good-t2",
+        ],
+        "`resolution_m`",
+    ),
+    case(
+        "clamp in the wrong order",
+        &[
+            "experiment",
+            "table2",
+            "--config",
+            "t2-clamp.toml",
+            "--out",
+            "good-t2",
+        ],
+        "lo < hi",
+    ),
+    case(
+        "swapped manifest arena",
+        &["train", "--dataset", "ds-swapped", "--out", "model"],
+        "`arena_name`",
+    ),
+];
+
+#[test]
+fn every_class_fails_cleanly_and_touches_nothing() {
+    let dir = fixture();
+    let before = snapshot(dir);
+    let mut failures = Vec::new();
+    for c in CASES {
+        let o = irmodel(c.args, c.env, dir);
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        let mut problems = Vec::new();
+        if o.status.success() {
+            problems.push("exit 0".to_string());
+        }
+        if err.contains("panicked") || err.contains("RUST_BACKTRACE") {
+            problems.push("panicked".into());
+        }
+        if err.trim().lines().count() != 1 {
+            problems.push(format!("{} stderr lines", err.trim().lines().count()));
+        }
+        if !err.contains(c.expect) {
+            problems.push(format!("no `{}` in the message", c.expect));
+        }
+        let after = snapshot(dir);
+        if after != before {
+            let changed: Vec<_> = after
+                .iter()
+                .filter(|(k, v)| before.get(*k) != Some(*v))
+                .map(|(k, _)| k.display().to_string())
+                .chain(
+                    before
+                        .keys()
+                        .filter(|k| !after.contains_key(*k))
+                        .map(|k| format!("-{}", k.display())),
+                )
+                .collect();
+            problems.push(format!("touched {changed:?}"));
+        }
+        if !problems.is_empty() {
+            failures.push(format!(
+                "{}: {} — {}",
+                c.class,
+                problems.join(", "),
+                err.trim()
+            ));
+        }
+    }
+    assert!(
+        failures.is_empty(),
+        "{} of {} cases:\n{}",
+        failures.len(),
+        CASES.len(),
+        failures.join("\n")
+    );
+}
+
+#[test]
+fn plan_from_a_cell_to_itself_has_length_plus_zero() {
+    let dir = fixture();
+    let out = ok(
+        &[
+            "plan",
+            "--map",
+            "good-map/map.yaml",
+            "--start",
+            "0.5,0.4",
+            "--goal",
+            "0.5,0.4",
+        ],
+        dir,
+    );
+    assert!(out.contains("\"length_m\":0.0"), "{out}");
+    assert!(!out.contains("-0.0"), "{out}");
+}
+
+#[test]
+fn reruns_replace_the_folder_and_are_byte_identical() {
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    let model = fixture().join("model");
+    let m = model.to_str().unwrap();
+    let dataset = fixture().join("ds");
+    let ds = dataset.to_str().unwrap();
+    let cfg = |rules: &str| {
+        format!("model = {m:?}\ndataset = {ds:?}\nrules = [{rules}]\niterations = 30\nresolution = 0.01\n[pairs]\ncount = 2\n")
+    };
+    std::fs::write(d.join("three.toml"), cfg("\"bayes\", \"j2\", \"j5\"")).unwrap();
+    std::fs::write(d.join("two.toml"), cfg("\"bayes\", \"j2\"")).unwrap();
+    let t2 = |config: &str| {
+        ok(
+            &[
+                "experiment",
+                "table2",
+                "--config",
+                config,
+                "--seeds",
+                "1",
+                "--out",
+                "t2",
+            ],
+            d,
+        )
+    };
+    t2("three.toml");
+    assert!(d.join("t2/map-j5.png").exists());
+    t2("two.toml");
+    assert!(
+        !d.join("t2/map-j5.png").exists(),
+        "a stale map survived the rerun"
+    );
+    // map twice: every file but timing.json byte-identical.
+    for out in ["a", "b"] {
+        ok(
+            &["map", "--model", m, "--iterations", "30", "--out", out],
+            d,
+        );
+    }
+    let (a, b) = (snapshot(&d.join("a")), snapshot(&d.join("b")));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    assert!(a.contains_key(Path::new("timing.json")));
+    for (k, v) in &a {
+        if k != Path::new("timing.json") {
+            assert_eq!(Some(v), b.get(k), "{} differs between reruns", k.display());
+        }
+    }
+    let names: Vec<_> = std::fs::read_dir(d)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name())
+        .collect();
+    assert!(
+        names
+            .iter()
+            .all(|n| !n.to_string_lossy().contains(".staging-")
+                && !n.to_string_lossy().ends_with(".prev")),
+        "{names:?}"
+    );
+}
