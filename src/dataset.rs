@@ -15,8 +15,8 @@ use crate::geometry::Vec2;
 use crate::io;
 use crate::khepera::ir::IrSensors;
 use crate::khepera::{IrReading, Pose, RobotParams, BODY_RADIUS, IR_MAX, N_SENSORS};
-use crate::rng::{rng_for, stream};
 use crate::limits::{self, Size};
+use crate::rng::{rng_for, stream};
 use rand::seq::SliceRandom;
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -531,7 +531,9 @@ fn parse_poses_with(
         for (s, v) in ir.iter_mut().enumerate() {
             *v = whole(5 + s, f64::from(IR_MAX))? as u16;
         }
-        let coord = |k: usize| limits::check_coordinate(expected[k], field(k)?).map_err(|e| at(e.to_string()));
+        let coord = |k: usize| {
+            limits::check_coordinate(expected[k], field(k)?).map_err(|e| at(e.to_string()))
+        };
         let theta = limits::check_heading_deg("theta", field(4)?).map_err(|e| at(e.to_string()))?;
         let sample = Sample {
             point: whole(0, 1e9)? as usize,

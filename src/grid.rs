@@ -202,7 +202,8 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
             "image" => image = Some(value.to_string()),
             "resolution" => {
                 resolution = Some(
-                    limits::check_resolution("resolution", number(value)?).map_err(|e| err(&e.to_string()))?,
+                    limits::check_resolution("resolution", number(value)?)
+                        .map_err(|e| err(&e.to_string()))?,
                 )
             }
             "origin" => {
@@ -214,8 +215,9 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
                 if parts.len() != 3 {
                     return Err(err("`origin` expects three numbers [x, y, yaw]"));
                 }
-                let coord =
-                    |v: &str| limits::check_coordinate("origin", number(v)?).map_err(|e| err(&e.to_string()));
+                let coord = |v: &str| {
+                    limits::check_coordinate("origin", number(v)?).map_err(|e| err(&e.to_string()))
+                };
                 origin = Some([coord(parts[0])?, coord(parts[1])?, number(parts[2])?]);
             }
             "negate" => {
