@@ -551,14 +551,19 @@ fn parse_poses_with(
 mod tests {
     use super::*;
 
-    #[test]
-    fn small_set_is_stratified_and_round_trips() {
+    /// A small default-arena set of `points` × `rotations`.
+    fn small(points: usize, rotations: usize) -> Dataset {
         let cfg = DatasetConfig {
-            points: 12,
-            rotations: 4,
+            points,
+            rotations,
             ..Default::default()
         };
-        let d = Dataset::generate(&cfg, &IrSensors::default()).unwrap();
+        Dataset::generate(&cfg, &IrSensors::default()).unwrap()
+    }
+
+    #[test]
+    fn small_set_is_stratified_and_round_trips() {
+        let d = small(12, 4);
         assert_eq!(d.samples.len(), 48);
         let kinds: std::collections::HashSet<_> = d.manifest.strata.iter().map(|s| s.0).collect();
         assert!(kinds.contains(&Feature::StraightWall));
@@ -573,12 +578,7 @@ mod tests {
 
     #[test]
     fn rows_outside_the_free_space_and_bad_manifests_are_refused() {
-        let cfg = DatasetConfig {
-            points: 3,
-            rotations: 2,
-            ..Default::default()
-        };
-        let d = Dataset::generate(&cfg, &IrSensors::default()).unwrap();
+        let d = small(3, 2);
         let dir = tempfile::tempdir().unwrap();
         let load = |csv: &str, manifest: &Manifest| {
             std::fs::write(dir.path().join("poses.csv"), csv).unwrap();

@@ -12,9 +12,9 @@
 //! `tests/layering.rs`, reads `src/` and checks this list):
 //!
 //! <!-- layers -->
-//! `error`, `io`, `rng`, `progress`, `geometry`, `grid`, `arena`, `khepera`,
-//! `dataset`, `model`, `fusion`, `mapping`, `planning`, `metrics`, `sonar`,
-//! `experiment`, `plot`, `commands`
+//! `error`, `limits`, `io`, `staged`, `rng`, `progress`, `geometry`, `grid`,
+//! `arena`, `coverage`, `khepera`, `dataset`, `model`, `fusion`, `mapping`,
+//! `planning`, `metrics`, `sonar`, `experiment`, `plot`, `commands`
 //! <!-- /layers -->
 //!
 //! The library proper ends with `experiment`: it prints nothing and knows

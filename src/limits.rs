@@ -299,28 +299,28 @@ pub fn check_resolution(field: &str, value: f64) -> Result<f64> {
     }
 }
 
-/// Checks a coordinate or length `value` (m) given as `field`.
-pub fn check_coordinate(field: &str, value: f64) -> Result<f64> {
-    if value.is_finite() && value.abs() <= MAX_COORDINATE_M {
+/// `value` if it is finite and within ±`max`, else an error on `field` saying `what` it must be.
+fn within(field: &str, value: f64, max: f64, what: &str) -> Result<f64> {
+    if value.is_finite() && value.abs() <= max {
         Ok(value)
     } else {
         Err(Error::field(
             field,
-            format!("must be a finite number of metres within ±{MAX_COORDINATE_M}, got {value:?}"),
+            format!("must be {what}, got {value:?}"),
         ))
     }
 }
 
+/// Checks a coordinate or length `value` (m) given as `field`.
+pub fn check_coordinate(field: &str, value: f64) -> Result<f64> {
+    let what = format!("a finite number of metres within ±{MAX_COORDINATE_M}");
+    within(field, value, MAX_COORDINATE_M, &what)
+}
+
 /// Checks a heading `value` (degrees) given as `field`.
 pub fn check_heading_deg(field: &str, value: f64) -> Result<f64> {
-    if value.is_finite() && value.abs() <= MAX_HEADING_DEG {
-        Ok(value)
-    } else {
-        Err(Error::field(
-            field,
-            format!("must be a finite heading within ±{MAX_HEADING_DEG} degrees (larger values lose the precision that makes sin/cos meaningful), got {value:?}"),
-        ))
-    }
+    let what = format!("a finite heading within ±{MAX_HEADING_DEG} degrees (larger values lose the precision that makes sin/cos meaningful)");
+    within(field, value, MAX_HEADING_DEG, &what)
 }
 
 #[cfg(test)]

@@ -306,10 +306,9 @@ fn model_metadata_and_weights() {
     let config = TrainConfig {
         max_steps: 200,
         block: 100,
-        progress: false,
         ..Default::default()
     };
-    let outcome = model::train(d, &arena, &config).unwrap();
+    let outcome = model::train(d, &arena, &config, &irmodel::progress::Silent).unwrap();
     let dir = tmp().join("model");
     model::training::save(&outcome, &dir).unwrap();
     let metadata = std::fs::read(dir.join("metadata.json")).unwrap();
@@ -341,31 +340,28 @@ fn model_metadata_and_weights() {
 #[test]
 fn experiment_configs() {
     use irmodel::experiment::{table1::Table1Config, table2::Table2Config};
-    fuzz(
-        "table1 config",
-        vec![repo("experiments/table1.toml")],
-        |b| {
-            Table1Config::load(&write("t1.toml", b))
-                .map(|_| ())
-                .map_err(|e| e.to_string())
-        },
-    );
-    fuzz(
-        "table2 config",
-        vec![repo("experiments/table2.toml")],
-        |b| {
-            Table2Config::load(&write("t2.toml", b))
-                .map(|_| ())
-                .map_err(|e| e.to_string())
-        },
-    );
+    type Load = fn(&std::path::Path) -> Result<(), String>;
+    let configs: [(&str, &str, Load); 2] = [
+        ("table1", "t1.toml", |p| {
+            Table1Config::load(p).map(|_| ()).map_err(|e| e.to_string())
+        }),
+        ("table2", "t2.toml", |p| {
+            Table2Config::load(p).map(|_| ()).map_err(|e| e.to_string())
+        }),
+    ];
+    for (name, file, load) in configs {
+        let seed = repo(&format!("experiments/{name}.toml"));
+        fuzz(&format!("{name} config"), vec![seed], |b| {
+            load(&write(file, b))
+        });
+    }
 }
 
 #[test]
 fn pose_and_reading_files() {
     let poses = b"x,y,theta_deg\n0.1,0.1,0\n0.3,0.17,90\n-1,2.5,-720\n".to_vec();
     fuzz("poses CSV", vec![poses], |b| {
-        irmodel::commands::read_pose_file(&write("p.csv", b))
+        irmodel::khepera::read_pose_file(&write("p.csv", b))
             .map(|_| ())
             .map_err(|e| e.to_string())
     });
