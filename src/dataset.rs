@@ -90,6 +90,24 @@ pub struct Manifest {
     pub robot: RobotParams,
     /// Number of points per feature kind and distance band.
     pub strata: Vec<(Feature, String, usize)>,
+    /// Where the readings come from (manifests without it are simulated).
+    #[serde(default)]
+    pub source: Source,
+    /// SHA-256 of the IR profile the readings were simulated with
+    /// ([`crate::khepera::profile::IrProfile::hash`]); none for imported readings.
+    #[serde(default)]
+    pub ir_profile_sha256: Option<String>,
+}
+
+/// Where a dataset's readings come from.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Source {
+    /// Simulated by `irmodel dataset`.
+    #[default]
+    Simulated,
+    /// Recorded on a robot and read by [`crate::dataset_import`].
+    Imported,
 }
 
 /// A loaded or generated training set.
@@ -325,6 +343,8 @@ impl Dataset {
                 ..RobotParams::default()
             },
             strata,
+            source: Source::Simulated,
+            ir_profile_sha256: Some(sensors.model.hash()),
         };
         Ok(Dataset { manifest, samples })
     }

@@ -31,9 +31,12 @@
 //! ```
 
 pub mod arena;
+pub mod calibrate;
 pub mod commands;
 pub mod coverage;
+pub mod csvfields;
 pub mod dataset;
+pub mod dataset_import;
 pub mod error;
 pub mod experiment;
 pub mod fusion;
@@ -51,5 +54,6 @@ pub mod progress;
 pub mod rng;
 pub mod sonar;
 pub mod staged;
+pub mod sweep;
 
 pub use error::{Error, Result};

@@ -15,57 +15,20 @@
 //!
 //! with the cone weight w(δ) = exp(−ln 2 · (δ/δ½)^4) (flat near the axis,
 //! half at δ½, negligible past ~1.6 δ½). The weighted mean over the fan is
-//! scaled so that a white wall straight ahead at d½ reads exactly 500; then
-//! multiplicative noise and the background are added, and the result is
-//! rounded and clamped to 0–1023.
+//! scaled so that a white wall straight ahead at d½ reads exactly 500 · gain;
+//! then multiplicative noise and the background are added, and the result is
+//! rounded and clamped to 0–1023. Every parameter (gain, d½, λ, δ½, n per
+//! sensor; background and noise) comes from an [`IrProfile`].
 
+pub use super::profile::IrProfile;
 use super::{IrReading, Pose, BODY_RADIUS, IR_MAX, N_SENSORS, SENSOR_LAYOUT_DEG};
-use crate::arena::Arena;
+use crate::arena::{Arena, Hit};
 use crate::geometry::Vec2;
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
-use serde::{Deserialize, Serialize};
 
-/// Parameters of the IR response (distances in millimetres, angles in degrees).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct IrModel {
-    /// Distance from the body edge at which each sensor reads 500 (d½), mm.
-    pub half_distance_mm: [f64; N_SENSORS],
-    /// Exponential decay length λ of each sensor, mm.
-    pub decay_mm: [f64; N_SENSORS],
-    /// Cone half-width δ½ at which the ray weight is 1/2, degrees.
-    pub cone_half_deg: f64,
-    /// Rays over the cone (odd, so one lies on the axis).
-    pub rays: usize,
-    /// Exponent n of the incidence factor cos^n(φ).
-    pub incidence_exponent: f64,
-    /// Relative standard deviation of the multiplicative noise.
-    pub noise_rel: f64,
-    /// Background (ambient) mean and standard deviation, counts.
-    pub background_mean: f64,
-    pub background_sd: f64,
-    /// Rays are cast up to this distance from the sensor, m.
-    pub max_range_m: f64,
-}
-
-impl Default for IrModel {
-    /// Per-sensor d½ and λ are fixed "calibration" values inside the
-    /// published ranges (d½ 22–27 mm, λ 3.5–7.5 mm), so the sensors differ
-    /// as real ones do while every run is reproducible.
-    fn default() -> Self {
-        IrModel {
-            half_distance_mm: [24.0, 25.0, 23.0, 24.5, 26.0, 22.5, 25.5, 23.5],
-            decay_mm: [5.5, 6.0, 5.0, 5.8, 6.5, 4.5, 6.8, 5.2],
-            cone_half_deg: 10.0,
-            rays: 15,
-            incidence_exponent: 6.0,
-            noise_rel: 0.05,
-            background_mean: 3.0,
-            background_sd: 3.0,
-            max_range_m: 0.08,
-        }
-    }
-}
+/// The IR model's parameters: an [`IrProfile`] (the older name stays).
+pub type IrModel = IrProfile;
 
 /// Where a sensor sits and looks, in the robot frame.
 #[derive(Clone, Copy, Debug)]
@@ -89,38 +52,24 @@ pub fn mounts() -> [SensorMount; N_SENSORS] {
 pub struct IrSensors {
     pub model: IrModel,
     mounts: [SensorMount; N_SENSORS],
-    /// (offset angle, weight) of each ray, weights summing to 1.
-    fan: Vec<(f64, f64)>,
+    /// Per sensor: (offset angle, weight) of each ray, weights summing to 1.
+    fans: [Vec<(f64, f64)>; N_SENSORS],
     /// Per-sensor scale that makes a white wall ahead at d½ read 500.
     scale: [f64; N_SENSORS],
 }
 
 impl IrSensors {
     pub fn new(model: IrModel) -> Self {
-        let n = model.rays.max(1);
-        let span = 1.6 * model.cone_half_deg; // w(1.6 δ½) ≈ 0.011
-        let raw: Vec<(f64, f64)> = (0..n)
-            .map(|i| {
-                let delta = if n == 1 {
-                    0.0
-                } else {
-                    -span + 2.0 * span * i as f64 / (n - 1) as f64
-                };
-                let w = (-(2f64.ln()) * (delta / model.cone_half_deg).powi(4)).exp();
-                (delta.to_radians(), w)
-            })
-            .collect();
-        let total: f64 = raw.iter().map(|(_, w)| w).sum();
-        let fan = raw.into_iter().map(|(d, w)| (d, w / total)).collect();
+        let fans = std::array::from_fn(|i| fan(model.cone_half_deg[i], model.rays));
         let mut s = IrSensors {
             model,
             mounts: mounts(),
-            fan,
+            fans,
             scale: [1.0; N_SENSORS],
         };
         for i in 0..N_SENSORS {
             let d = s.model.half_distance_mm[i] / 1000.0;
-            s.scale[i] = 500.0 / s.wall_response(i, d, 0.0);
+            s.scale[i] = s.model.gain[i] * 500.0 / s.wall_response(i, d, 0.0);
         }
         s
     }
@@ -128,7 +77,7 @@ impl IrSensors {
     /// Unscaled fan response of sensor `i` to a flat white wall at distance
     /// `d` (m) ahead of the sensor, turned by `angle` (rad) from facing it.
     fn wall_response(&self, i: usize, d: f64, angle: f64) -> f64 {
-        self.fan
+        self.fans[i]
             .iter()
             .map(|&(delta, w)| {
                 let phi = delta + angle;
@@ -149,22 +98,34 @@ impl IrSensors {
         let d_mm = dist * 1000.0;
         let m = &self.model;
         reflectance
-            * cos_inc.max(0.0).powf(m.incidence_exponent)
+            * cos_inc.max(0.0).powf(m.incidence_exponent[i])
             * 500.0
             * (-(d_mm - m.half_distance_mm[i]) / m.decay_mm[i]).exp()
     }
 
     /// Noise-free mean reading of sensor `i` (before background) at `pose`.
     pub fn mean_response(&self, arena: &Arena, pose: &Pose, i: usize) -> f64 {
+        let range = self.model.max_range_m;
+        self.mean_response_by(pose, i, |origin, dir| arena.ray_cast(origin, dir, range))
+    }
+
+    /// [`Self::mean_response`] with the scene given by `cast(origin, dir)`:
+    /// the nearest surface along that ray within `max_range_m`, if any (a
+    /// fast path for scenes with analytic ray hits, e.g. calibration sweeps).
+    pub fn mean_response_by(
+        &self,
+        pose: &Pose,
+        i: usize,
+        mut cast: impl FnMut(Vec2, Vec2) -> Option<Hit>,
+    ) -> f64 {
         let mount = &self.mounts[i];
         let origin = pose.to_world(mount.position);
         let axis = pose.theta + mount.direction;
-        let sum: f64 = self
-            .fan
+        let sum: f64 = self.fans[i]
             .iter()
             .map(|&(delta, w)| {
                 let dir = Vec2::from_angle(axis + delta);
-                match arena.ray_cast(origin, dir, self.model.max_range_m) {
+                match cast(origin, dir) {
                     Some(hit) => {
                         let cos_inc = -hit.normal.dot(dir);
                         w * self.ray_return(i, hit.distance, cos_inc, hit.reflectance)
@@ -203,6 +164,26 @@ impl IrSensors {
         }
         out
     }
+}
+
+/// The fan of `rays` rays over a cone of half-width `cone_half_deg`:
+/// (offset angle in rad, weight), weights summing to 1.
+fn fan(cone_half_deg: f64, rays: usize) -> Vec<(f64, f64)> {
+    let n = rays.max(1);
+    let span = 1.6 * cone_half_deg; // w(1.6 δ½) ≈ 0.011
+    let raw: Vec<(f64, f64)> = (0..n)
+        .map(|i| {
+            let delta = if n == 1 {
+                0.0
+            } else {
+                -span + 2.0 * span * i as f64 / (n - 1) as f64
+            };
+            let w = (-(2f64.ln()) * (delta / cone_half_deg).powi(4)).exp();
+            (delta.to_radians(), w)
+        })
+        .collect();
+    let total: f64 = raw.iter().map(|(_, w)| w).sum();
+    raw.into_iter().map(|(d, w)| (d, w / total)).collect()
 }
 
 impl Default for IrSensors {

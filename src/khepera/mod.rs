@@ -8,6 +8,7 @@
 pub mod braitenberg;
 pub mod drive;
 pub mod ir;
+pub mod profile;
 pub mod sim;
 
 use serde::{Deserialize, Serialize};

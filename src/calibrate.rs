@@ -1,0 +1,688 @@
+//! Calibration: fits an [`IrProfile`] to measured sweeps by least squares.
+//!
+//! Parameters: per sensor gain, d½, λ, δ½ and n, and the global background
+//! mean (41 in all). Each is mapped to an unbounded value u through a
+//! logistic over its bounds ([`FIT_BOUNDS`]; on a log scale for the positive
+//! ones), so the solver — Levenberg–Marquardt with a trust region (the
+//! `levenberg-marquardt` crate, a MINPACK port) — never leaves the valid
+//! range. Starting point: the given profile (normally the default).
+//!
+//! Residuals, one per row and sensor, predicted mean m + background vs the
+//! measured reading y:
+//! - 0 < y < 1023: m + b − y;
+//! - y = 1023 (saturated) means "≥ 1023": min(0, m + b − 1023);
+//! - y = 0 (floor) means "≤ 0": max(0, m + b).
+//!
+//! plus a weak prior pulling each parameter toward the start profile:
+//! `prior_weight · (ln x − ln x₀)` (background: `(b − b₀)/10`). With the
+//! default weight 10, a factor e in one parameter costs as much as 100
+//! readings each 1 count off. It matters only where the data cannot tell
+//! parameters apart: gain and d½ are nearly interchangeable (an exponential
+//! response depends on gain·exp(d½/λ)), so the fit keeps gain near its
+//! start and moves d½, which fixes the reading at every distance all the same.
+//!
+//! The Jacobian is numerical (forward differences in u). It is cheap because
+//! a sensor's parameters change only that sensor's readings, and the ray hits
+//! of the sweep geometry are analytic ([`crate::sweep::Scene::ray_cast`]).
+//! After the fit, the noise is estimated from the residuals: the background
+//! sd from readings with nothing in view, the relative noise from the rest.
+
+use crate::error::{Error, Result};
+use crate::khepera::ir::IrSensors;
+use crate::khepera::profile::IrProfile;
+use crate::khepera::{IR_MAX, N_SENSORS};
+use crate::sweep::{Scene, SweepRow, Target};
+use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
+use nalgebra::{storage::Owned, DMatrix, DVector, Dyn};
+
+/// Fit bounds of the per-sensor parameters, in [`SENSOR_FIELDS`] order
+/// (gain, d½ mm, λ mm, δ½ degrees, n), all on a log scale.
+pub const FIT_BOUNDS: [(f64, f64); 5] = [
+    (0.2, 5.0),
+    (3.0, 80.0),
+    (0.5, 40.0),
+    (1.0, 45.0),
+    (0.25, 40.0),
+];
+/// Fit bounds of the background mean (counts), on a linear scale.
+pub const BACKGROUND_BOUNDS: (f64, f64) = (0.0, 200.0);
+/// Reading levels whose crossing distances are reported (d@500, d@60).
+pub const CROSSING_LEVELS: [f64; 2] = [500.0, 60.0];
+/// A reading counts as informative when it or the model's is at least this.
+pub const INFORMATIVE: f64 = 50.0;
+
+/// Number of fitted parameters: five per sensor and the background.
+const N_PARAMS: usize = 5 * N_SENSORS + 1;
+const BG: usize = 5 * N_SENSORS;
+
+/// Settings of a fit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FitConfig {
+    /// Weight of the prior toward the start profile (see the module docs).
+    pub prior_weight: f64,
+    /// The solver stops after `patience · 42` residual evaluations.
+    pub patience: usize,
+    /// Relative tolerance on the cost and the parameters.
+    pub tolerance: f64,
+}
+
+impl Default for FitConfig {
+    fn default() -> Self {
+        FitConfig {
+            prior_weight: 10.0,
+            patience: 30,
+            tolerance: 1e-10,
+        }
+    }
+}
+
+/// A fitted profile and how well it reproduces the sweeps.
+#[derive(Clone, Debug)]
+pub struct Calibration {
+    pub profile: IrProfile,
+    /// The start profile on the fitted rows.
+    pub before: Assessment,
+    /// The fitted profile on the fitted rows.
+    pub after: Assessment,
+    /// The solver's stopping reason, and whether it counts as converged.
+    pub termination: String,
+    pub converged: bool,
+    pub evaluations: usize,
+}
+
+/// Reading errors on informative readings (measured or modelled ≥ 50).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Residuals {
+    pub readings: usize,
+    pub informative: usize,
+    pub rmse: f64,
+    pub mae: f64,
+    pub sensor_mae: [f64; N_SENSORS],
+}
+
+/// Distances (mm, from the body edge) where a sensor's reading crosses a
+/// level at its best bearing, measured (interpolated from the sweep) and
+/// modelled; `None` when the curve does not cross within the swept gaps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Crossing {
+    pub level: f64,
+    pub measured_mm: Option<f64>,
+    pub model_mm: Option<f64>,
+}
+
+impl Crossing {
+    /// Model minus measured (mm), when both exist.
+    pub fn error_mm(&self) -> Option<f64> {
+        Some(self.model_mm? - self.measured_mm?)
+    }
+}
+
+/// One sensor against one target.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SensorAssessment {
+    /// The swept bearing at which this sensor reads the most (summed over gaps).
+    pub best_bearing_deg: f64,
+    /// One per [`CROSSING_LEVELS`].
+    pub crossings: [Crossing; 2],
+}
+
+/// How a profile reproduces the rows of one target.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TargetAssessment {
+    pub target: Target,
+    pub rows: usize,
+    pub residuals: Residuals,
+    pub sensors: [SensorAssessment; N_SENSORS],
+}
+
+impl TargetAssessment {
+    /// Median over sensors of |model − measured| crossing distance, for level `k`.
+    pub fn median_crossing_error(&self, k: usize) -> Option<f64> {
+        let mut e: Vec<f64> = self
+            .sensors
+            .iter()
+            .filter_map(|s| s.crossings[k].error_mm().map(f64::abs))
+            .collect();
+        if e.is_empty() {
+            return None;
+        }
+        e.sort_by(f64::total_cmp);
+        let n = e.len();
+        Some(if n % 2 == 1 {
+            e[n / 2]
+        } else {
+            0.5 * (e[n / 2 - 1] + e[n / 2])
+        })
+    }
+}
+
+/// How a profile reproduces a set of sweep rows: overall and per target.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Assessment {
+    pub overall: Residuals,
+    pub targets: Vec<TargetAssessment>,
+}
+
+/// The noise-free model readings (mean + background, not clamped) of a scene.
+pub fn model_readings(sensors: &IrSensors, scene: &Scene) -> [f64; N_SENSORS] {
+    std::array::from_fn(|i| scene.mean_response(sensors, i) + sensors.model.background_mean)
+}
+
+/// The simulator's noise-free reading for a model value: rounded, 0–1023.
+fn as_reading(v: f64) -> f64 {
+    v.round().clamp(0.0, f64::from(IR_MAX))
+}
+
+/// Residual of a prediction against a measured reading, with 0 and 1023
+/// read as censored ("≤ 0", "≥ 1023").
+fn residual(y: u16, pred: f64) -> f64 {
+    if y >= IR_MAX {
+        (pred - f64::from(IR_MAX)).min(0.0)
+    } else if y == 0 {
+        pred.max(0.0)
+    } else {
+        pred - f64::from(y)
+    }
+}
+
+/// Errors of `profile` on `rows` (informative readings only).
+pub fn residuals(profile: &IrProfile, rows: &[SweepRow]) -> Residuals {
+    let sensors = IrSensors::new(profile.clone());
+    let preds: Vec<[f64; N_SENSORS]> = rows
+        .iter()
+        .map(|r| model_readings(&sensors, &r.scene()))
+        .collect();
+    residuals_of(rows, &preds)
+}
+
+fn residuals_of(rows: &[SweepRow], preds: &[[f64; N_SENSORS]]) -> Residuals {
+    let (mut n, mut se, mut ae) = (0usize, 0.0, 0.0);
+    let mut sensor = [(0usize, 0.0f64); N_SENSORS];
+    for (r, p) in rows.iter().zip(preds) {
+        for i in 0..N_SENSORS {
+            let (y, sim) = (f64::from(r.ir[i]), as_reading(p[i]));
+            if y.max(sim) >= INFORMATIVE {
+                let e = sim - y;
+                n += 1;
+                se += e * e;
+                ae += e.abs();
+                sensor[i].0 += 1;
+                sensor[i].1 += e.abs();
+            }
+        }
+    }
+    let mean = |s: f64, k: usize| if k == 0 { 0.0 } else { s / k as f64 };
+    Residuals {
+        readings: rows.len() * N_SENSORS,
+        informative: n,
+        rmse: mean(se, n).sqrt(),
+        mae: mean(ae, n),
+        sensor_mae: sensor.map(|(k, s)| mean(s, k)),
+    }
+}
+
+/// The first distance at which the curve `(gap, reading)` (sorted by gap)
+/// falls through `level`, linearly interpolated.
+pub fn crossing(curve: &[(f64, f64)], level: f64) -> Option<f64> {
+    curve.windows(2).find_map(|w| {
+        let ((ga, ya), (gb, yb)) = (w[0], w[1]);
+        (ya >= level && yb < level).then(|| ga + (ya - level) / (ya - yb) * (gb - ga))
+    })
+}
+
+/// Distinct values, sorted.
+fn distinct(mut v: Vec<f64>) -> Vec<f64> {
+    v.sort_by(f64::total_cmp);
+    v.dedup();
+    v
+}
+
+/// The model's reading curve against gap for sensor `i` at `bearing_deg`,
+/// every 0.05 mm over `[lo, hi]`.
+pub fn model_curve(
+    sensors: &IrSensors,
+    target: Target,
+    bearing_deg: f64,
+    i: usize,
+    lo: f64,
+    hi: f64,
+) -> Vec<(f64, f64)> {
+    crate::sweep::steps(lo, hi, 0.05)
+        .into_iter()
+        .map(|g| {
+            let v = target.scene(g, bearing_deg).mean_response(sensors, i)
+                + sensors.model.background_mean;
+            (g, as_reading(v))
+        })
+        .collect()
+}
+
+/// The rows of one target, grouped in order of first appearance.
+pub fn by_target(rows: &[SweepRow]) -> Vec<(Target, Vec<SweepRow>)> {
+    let mut groups: Vec<(Target, Vec<SweepRow>)> = Vec::new();
+    for r in rows {
+        match groups.iter_mut().find(|(t, _)| *t == r.target) {
+            Some((_, v)) => v.push(*r),
+            None => groups.push((r.target, vec![*r])),
+        }
+    }
+    groups
+}
+
+/// The swept bearing where sensor `i` reads the most, summed over gaps
+/// (the lowest such bearing on ties).
+pub fn best_bearing(rows: &[SweepRow], i: usize) -> f64 {
+    let bearings = distinct(rows.iter().map(|r| r.bearing_deg).collect());
+    let total = |b: f64| -> u64 {
+        rows.iter()
+            .filter(|r| r.bearing_deg == b)
+            .map(|r| u64::from(r.ir[i]))
+            .sum()
+    };
+    let mut best = (bearings[0], total(bearings[0]));
+    for &b in &bearings[1..] {
+        let t = total(b);
+        if t > best.1 {
+            best = (b, t);
+        }
+    }
+    best.0
+}
+
+/// Measured `(gap, reading)` of sensor `i` at `bearing_deg`, sorted by gap
+/// (readings at a repeated gap are averaged).
+pub fn measured_curve(rows: &[SweepRow], bearing_deg: f64, i: usize) -> Vec<(f64, f64)> {
+    let at: Vec<&SweepRow> = rows
+        .iter()
+        .filter(|r| r.bearing_deg == bearing_deg)
+        .collect();
+    distinct(at.iter().map(|r| r.gap_mm).collect())
+        .into_iter()
+        .map(|g| {
+            let v: Vec<f64> = at
+                .iter()
+                .filter(|r| r.gap_mm == g)
+                .map(|r| f64::from(r.ir[i]))
+                .collect();
+            (g, v.iter().sum::<f64>() / v.len() as f64)
+        })
+        .collect()
+}
+
+/// How `profile` reproduces `rows`: reading errors overall and per target,
+/// and each sensor's crossing distances at its best bearing.
+pub fn assess(profile: &IrProfile, rows: &[SweepRow]) -> Assessment {
+    let sensors = IrSensors::new(profile.clone());
+    let preds: Vec<[f64; N_SENSORS]> = rows
+        .iter()
+        .map(|r| model_readings(&sensors, &r.scene()))
+        .collect();
+    let overall = residuals_of(rows, &preds);
+    let targets = by_target(rows)
+        .into_iter()
+        .map(|(target, group)| {
+            let preds: Vec<_> = group
+                .iter()
+                .map(|r| model_readings(&sensors, &r.scene()))
+                .collect();
+            let gaps = distinct(group.iter().map(|r| r.gap_mm).collect());
+            let (lo, hi) = (gaps[0], gaps[gaps.len() - 1]);
+            let sensor = |i: usize| {
+                let b = best_bearing(&group, i);
+                let measured = measured_curve(&group, b, i);
+                let model = model_curve(&sensors, target, b, i, lo, hi);
+                SensorAssessment {
+                    best_bearing_deg: b,
+                    crossings: CROSSING_LEVELS.map(|level| Crossing {
+                        level,
+                        measured_mm: crossing(&measured, level),
+                        model_mm: crossing(&model, level),
+                    }),
+                }
+            };
+            TargetAssessment {
+                target,
+                rows: group.len(),
+                residuals: residuals_of(&group, &preds),
+                sensors: std::array::from_fn(sensor),
+            }
+        })
+        .collect();
+    Assessment { overall, targets }
+}
+
+/// One parameter's map between its value x and the solver's unbounded u.
+#[derive(Clone, Copy)]
+struct Scale {
+    lo: f64,
+    hi: f64,
+    log: bool,
+}
+
+impl Scale {
+    fn of(j: usize) -> Scale {
+        if j == BG {
+            let (lo, hi) = BACKGROUND_BOUNDS;
+            Scale { lo, hi, log: false }
+        } else {
+            let (lo, hi) = FIT_BOUNDS[j % 5];
+            Scale { lo, hi, log: true }
+        }
+    }
+    /// The value on the scale the prior and the logistic work in.
+    fn f(&self, x: f64) -> f64 {
+        if self.log {
+            x.ln()
+        } else {
+            x / 10.0
+        }
+    }
+    fn f_inv(&self, v: f64) -> f64 {
+        if self.log {
+            v.exp()
+        } else {
+            v * 10.0
+        }
+    }
+    fn encode(&self, x: f64) -> f64 {
+        let (a, b) = (self.f(self.lo), self.f(self.hi));
+        let t = ((self.f(x.clamp(self.lo, self.hi)) - a) / (b - a)).clamp(1e-9, 1.0 - 1e-9);
+        (t / (1.0 - t)).ln()
+    }
+    fn decode(&self, u: f64) -> f64 {
+        let (a, b) = (self.f(self.lo), self.f(self.hi));
+        let t = 1.0 / (1.0 + (-u).exp());
+        self.f_inv(a + t * (b - a)).clamp(self.lo, self.hi)
+    }
+}
+
+/// The parameter vector x of a profile: sensor i's five at 5i.., then the background.
+fn params_of(p: &IrProfile) -> [f64; N_PARAMS] {
+    let mut x = [0.0; N_PARAMS];
+    for i in 0..N_SENSORS {
+        x[5 * i..5 * i + 5].copy_from_slice(&p.sensor(i));
+    }
+    x[BG] = p.background_mean;
+    x
+}
+
+/// The least-squares problem the solver sees.
+struct Problem<'a> {
+    rows: &'a [SweepRow],
+    scenes: Vec<Scene>,
+    /// Fields that are not fitted (rays, range, noise) come from here.
+    base: IrProfile,
+    /// The prior's centre, on each parameter's scale.
+    prior: [f64; N_PARAMS],
+    weight: f64,
+    u: DVector<f64>,
+    /// Mean responses (no background) of every row and sensor at `u`.
+    means: Vec<[f64; N_SENSORS]>,
+}
+
+impl Problem<'_> {
+    fn profile(&self, u: &DVector<f64>) -> IrProfile {
+        let mut p = self.base.clone();
+        for i in 0..N_SENSORS {
+            p.set_sensor(
+                i,
+                std::array::from_fn(|k| Scale::of(5 * i + k).decode(u[5 * i + k])),
+            );
+        }
+        p.background_mean = Scale::of(BG).decode(u[BG]);
+        p
+    }
+
+    fn prior_residual(&self, j: usize, u: f64) -> f64 {
+        let s = Scale::of(j);
+        self.weight * (s.f(s.decode(u)) - self.prior[j])
+    }
+
+    fn background(&self) -> f64 {
+        Scale::of(BG).decode(self.u[BG])
+    }
+}
+
+impl LeastSquaresProblem<f64, Dyn, Dyn> for Problem<'_> {
+    type ResidualStorage = Owned<f64, Dyn>;
+    type JacobianStorage = Owned<f64, Dyn, Dyn>;
+    type ParameterStorage = Owned<f64, Dyn>;
+
+    fn set_params(&mut self, u: &DVector<f64>) {
+        self.u.copy_from(u);
+        let sensors = IrSensors::new(self.profile(u));
+        self.means = self
+            .scenes
+            .iter()
+            .map(|s| std::array::from_fn(|i| s.mean_response(&sensors, i)))
+            .collect();
+    }
+
+    fn params(&self) -> DVector<f64> {
+        self.u.clone()
+    }
+
+    fn residuals(&self) -> Option<DVector<f64>> {
+        let bg = self.background();
+        let n = self.rows.len() * N_SENSORS;
+        let mut r = DVector::zeros(n + N_PARAMS);
+        for (k, (row, m)) in self.rows.iter().zip(&self.means).enumerate() {
+            for i in 0..N_SENSORS {
+                r[k * N_SENSORS + i] = residual(row.ir[i], m[i] + bg);
+            }
+        }
+        for j in 0..N_PARAMS {
+            r[n + j] = self.prior_residual(j, self.u[j]);
+        }
+        r.iter().all(|v| v.is_finite()).then_some(r)
+    }
+
+    fn jacobian(&self) -> Option<DMatrix<f64>> {
+        const H: f64 = 1e-6;
+        let n = self.rows.len() * N_SENSORS;
+        let bg = self.background();
+        let mut jac = DMatrix::zeros(n + N_PARAMS, N_PARAMS);
+        for j in 0..N_PARAMS {
+            let mut u = self.u.clone();
+            u[j] += H;
+            if j == BG {
+                let bg2 = Scale::of(BG).decode(u[BG]);
+                for (k, (row, m)) in self.rows.iter().zip(&self.means).enumerate() {
+                    for i in 0..N_SENSORS {
+                        jac[(k * N_SENSORS + i, j)] =
+                            (residual(row.ir[i], m[i] + bg2) - residual(row.ir[i], m[i] + bg)) / H;
+                    }
+                }
+            } else {
+                // Sensor j / 5's parameters change only that sensor's readings.
+                let i = j / 5;
+                let sensors = IrSensors::new(self.profile(&u));
+                for (k, (row, s)) in self.rows.iter().zip(&self.scenes).enumerate() {
+                    let m2 = s.mean_response(&sensors, i);
+                    let m = self.means[k][i];
+                    jac[(k * N_SENSORS + i, j)] =
+                        (residual(row.ir[i], m2 + bg) - residual(row.ir[i], m + bg)) / H;
+                }
+            }
+            jac[(n + j, j)] =
+                (self.prior_residual(j, u[j]) - self.prior_residual(j, self.u[j])) / H;
+        }
+        jac.iter().all(|v| v.is_finite()).then_some(jac)
+    }
+}
+
+/// Background sd and relative noise estimated from the residuals e = y − (m + b)
+/// of the fitted model. The background sd comes from readings whose mean
+/// response m is under 0.5 count, using only those above the fitted mean
+/// (e > 0): the floor at 0 clips the lower half, and for normal noise
+/// E[e² | e > 0] = σ². The relative noise comes from unsaturated readings
+/// with m ≥ 50: σ_rel² = Σ(e² − σ_b²) / Σ m². A set with no such readings
+/// keeps the start profile's value.
+fn estimate_noise(
+    rows: &[SweepRow],
+    means: &[[f64; N_SENSORS]],
+    bg: f64,
+    start: &IrProfile,
+) -> (f64, f64) {
+    let (mut nb, mut sb) = (0usize, 0.0);
+    let (mut ns, mut se, mut sm) = (0usize, 0.0, 0.0);
+    for (r, m) in rows.iter().zip(means) {
+        for (&y, &m) in r.ir.iter().zip(m) {
+            let e = f64::from(y) - (m + bg);
+            if m < 0.5 {
+                if e > 0.0 {
+                    nb += 1;
+                    sb += e * e;
+                }
+            } else if m >= INFORMATIVE && y > 0 && y < IR_MAX && m + bg < 0.95 * f64::from(IR_MAX) {
+                ns += 1;
+                se += e * e;
+                sm += m * m;
+            }
+        }
+    }
+    let sd = if nb > 0 {
+        (sb / nb as f64).sqrt()
+    } else {
+        start.background_sd
+    };
+    let rel = if ns > 0 {
+        ((se - ns as f64 * sd * sd).max(0.0) / sm).sqrt()
+    } else {
+        start.noise_rel
+    };
+    (sd.min(f64::from(IR_MAX)), rel.min(1.0))
+}
+
+/// Fits a profile to `rows`, starting from (and gently pulled toward) `start`.
+pub fn calibrate(rows: &[SweepRow], start: &IrProfile, config: &FitConfig) -> Result<Calibration> {
+    if rows.is_empty() {
+        return Err(Error::invalid("calibration needs at least one sweep row"));
+    }
+    start
+        .validate()
+        .map_err(|m| Error::invalid(format!("start profile: {m}")))?;
+    if !(config.prior_weight.is_finite() && config.prior_weight >= 0.0) {
+        return Err(Error::invalid("`prior_weight` must be a finite number ≥ 0"));
+    }
+    let x0 = params_of(start);
+    let u0 = DVector::from_iterator(N_PARAMS, (0..N_PARAMS).map(|j| Scale::of(j).encode(x0[j])));
+    let mut problem = Problem {
+        rows,
+        scenes: rows.iter().map(SweepRow::scene).collect(),
+        base: start.clone(),
+        prior: std::array::from_fn(|j| {
+            Scale::of(j).f(x0[j].clamp(Scale::of(j).lo, Scale::of(j).hi))
+        }),
+        weight: config.prior_weight,
+        u: u0.clone(),
+        means: Vec::new(),
+    };
+    problem.set_params(&u0);
+    let (problem, report) = LevenbergMarquardt::new()
+        .with_ftol(config.tolerance)
+        .with_xtol(config.tolerance)
+        .with_gtol(config.tolerance)
+        .with_patience(config.patience.max(1))
+        .minimize(problem);
+    let mut profile = problem.profile(&problem.u);
+    let (sd, rel) = estimate_noise(rows, &problem.means, profile.background_mean, start);
+    profile.background_sd = sd;
+    profile.noise_rel = rel;
+    profile.validate().map_err(|m| {
+        Error::invalid(format!(
+            "the fitted profile is invalid ({m}); the sweeps may be degenerate"
+        ))
+    })?;
+    Ok(Calibration {
+        before: assess(start, rows),
+        after: assess(&profile, rows),
+        profile,
+        termination: format!("{:?}", report.termination),
+        converged: report.termination.was_successful(),
+        evaluations: report.number_of_evaluations,
+    })
+}
+
+/// A fixed-width text table of an assessment (for profile comments and reports).
+pub fn describe(a: &Assessment) -> String {
+    let mut out = format!(
+        "all rows: {} readings, {} informative (≥ {INFORMATIVE}): RMSE {:.1}, MAE {:.1} counts\n",
+        a.overall.readings, a.overall.informative, a.overall.rmse, a.overall.mae
+    );
+    for t in &a.targets {
+        let med = |k: usize| {
+            t.median_crossing_error(k)
+                .map_or("n/a".into(), |e| format!("{e:.2} mm"))
+        };
+        out.push_str(&format!(
+            "{} ({} rows): MAE {:.1} counts; median |d@500 error| {}, |d@60 error| {}\n",
+            t.target.label(),
+            t.rows,
+            t.residuals.mae,
+            med(0),
+            med(1)
+        ));
+        out.push_str("  sensor  bearing  d@500 meas/model   d@60 meas/model   MAE\n");
+        for (i, s) in t.sensors.iter().enumerate() {
+            let mm = |v: Option<f64>| v.map_or("  -  ".into(), |v| format!("{v:5.1}"));
+            let [c5, c6] = s.crossings;
+            out.push_str(&format!(
+                "  {i}     {:7.1}   {} / {}      {} / {}     {:5.1}\n",
+                s.best_bearing_deg,
+                mm(c5.measured_mm),
+                mm(c5.model_mm),
+                mm(c6.measured_mm),
+                mm(c6.model_mm),
+                t.residuals.sensor_mae[i]
+            ));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::khepera::profile::SENSOR_FIELDS;
+
+    #[test]
+    fn censored_residuals_penalise_one_side_only() {
+        assert_eq!(residual(1023, 1500.0), 0.0);
+        assert_eq!(residual(1023, 1000.0), -23.0);
+        assert_eq!(residual(0, -4.0), 0.0);
+        assert_eq!(residual(0, 3.0), 3.0);
+        assert_eq!(residual(500, 480.0), -20.0);
+    }
+
+    #[test]
+    fn scales_round_trip_within_bounds() {
+        for j in 0..N_PARAMS {
+            let s = Scale::of(j);
+            for x in [s.lo * 1.01, 0.5 * (s.lo + s.hi), s.hi * 0.99] {
+                let back = s.decode(s.encode(x));
+                assert!(
+                    (back - x).abs() <= 1e-6 * x.abs().max(1.0),
+                    "{j}: {x} -> {back}"
+                );
+            }
+            assert!(s.decode(1e3) <= s.hi && s.decode(-1e3) >= s.lo);
+        }
+        assert_eq!(SENSOR_FIELDS.len(), FIT_BOUNDS.len());
+    }
+
+    #[test]
+    fn crossings_interpolate_the_first_fall() {
+        let c = [
+            (5.0, 1023.0),
+            (10.0, 800.0),
+            (15.0, 400.0),
+            (20.0, 100.0),
+            (25.0, 20.0),
+        ];
+        assert_eq!(crossing(&c, 500.0), Some(13.75));
+        assert!((crossing(&c, 60.0).unwrap() - 22.5).abs() < 1e-12);
+        assert_eq!(crossing(&c, 2000.0), None);
+        assert_eq!(crossing(&c, 10.0), None);
+    }
+}
