@@ -185,16 +185,6 @@ fn residual(y: u16, pred: f64) -> f64 {
     }
 }
 
-/// Errors of `profile` on `rows` (informative readings only).
-pub fn residuals(profile: &IrProfile, rows: &[SweepRow]) -> Residuals {
-    let sensors = IrSensors::new(profile.clone());
-    let preds: Vec<[f64; N_SENSORS]> = rows
-        .iter()
-        .map(|r| model_readings(&sensors, &r.scene()))
-        .collect();
-    residuals_of(rows, &preds)
-}
-
 fn residuals_of(rows: &[SweepRow], preds: &[[f64; N_SENSORS]]) -> Residuals {
     let (mut n, mut se, mut ae) = (0usize, 0.0, 0.0);
     let mut sensor = [(0usize, 0.0f64); N_SENSORS];
@@ -313,42 +303,41 @@ pub fn measured_curve(rows: &[SweepRow], bearing_deg: f64, i: usize) -> Vec<(f64
 /// and each sensor's crossing distances at its best bearing.
 pub fn assess(profile: &IrProfile, rows: &[SweepRow]) -> Assessment {
     let sensors = IrSensors::new(profile.clone());
-    let preds: Vec<[f64; N_SENSORS]> = rows
-        .iter()
-        .map(|r| model_readings(&sensors, &r.scene()))
-        .collect();
-    let overall = residuals_of(rows, &preds);
-    let targets = by_target(rows)
-        .into_iter()
-        .map(|(target, group)| {
-            let preds: Vec<_> = group
-                .iter()
-                .map(|r| model_readings(&sensors, &r.scene()))
-                .collect();
-            let gaps = distinct(group.iter().map(|r| r.gap_mm).collect());
-            let (lo, hi) = (gaps[0], gaps[gaps.len() - 1]);
-            let sensor = |i: usize| {
-                let b = best_bearing(&group, i);
-                let measured = measured_curve(&group, b, i);
-                let model = model_curve(&sensors, target, b, i, lo, hi);
-                SensorAssessment {
-                    best_bearing_deg: b,
-                    crossings: CROSSING_LEVELS.map(|level| Crossing {
-                        level,
-                        measured_mm: crossing(&measured, level),
-                        model_mm: crossing(&model, level),
-                    }),
-                }
-            };
-            TargetAssessment {
-                target,
-                rows: group.len(),
-                residuals: residuals_of(&group, &preds),
-                sensors: std::array::from_fn(sensor),
+    let (mut all_rows, mut all_preds) = (Vec::new(), Vec::new());
+    let mut targets = Vec::new();
+    for (target, group) in by_target(rows) {
+        let preds: Vec<[f64; N_SENSORS]> = group
+            .iter()
+            .map(|r| model_readings(&sensors, &r.scene()))
+            .collect();
+        let gaps = distinct(group.iter().map(|r| r.gap_mm).collect());
+        let (lo, hi) = (gaps[0], gaps[gaps.len() - 1]);
+        let sensor = |i: usize| {
+            let b = best_bearing(&group, i);
+            let measured = measured_curve(&group, b, i);
+            let model = model_curve(&sensors, target, b, i, lo, hi);
+            SensorAssessment {
+                best_bearing_deg: b,
+                crossings: CROSSING_LEVELS.map(|level| Crossing {
+                    level,
+                    measured_mm: crossing(&measured, level),
+                    model_mm: crossing(&model, level),
+                }),
             }
-        })
-        .collect();
-    Assessment { overall, targets }
+        };
+        targets.push(TargetAssessment {
+            target,
+            rows: group.len(),
+            residuals: residuals_of(&group, &preds),
+            sensors: std::array::from_fn(sensor),
+        });
+        all_rows.extend(group);
+        all_preds.extend(preds);
+    }
+    Assessment {
+        overall: residuals_of(&all_rows, &all_preds),
+        targets,
+    }
 }
 
 /// One parameter's map between its value x and the solver's unbounded u.

@@ -276,11 +276,7 @@ impl IrProfile {
                 check_range(name, v, min, max, open).map_err(|m| bad(span, m))?;
             }
         }
-        if let Some(r) = file
-            .rays
-            .as_ref()
-            .filter(|r| r.get_ref().is_multiple_of(2))
-        {
+        if let Some(r) = file.rays.as_ref().filter(|r| r.get_ref().is_multiple_of(2)) {
             return Err(bad(
                 r.span(),
                 format!(
