@@ -239,12 +239,22 @@ pub fn model_curve(
 ) -> Vec<(f64, f64)> {
     crate::sweep::steps(lo, hi, 0.05)
         .into_iter()
-        .map(|g| {
-            let v = target.scene(g, bearing_deg).mean_response(sensors, i)
-                + sensors.model.background_mean;
-            (g, as_reading(v))
-        })
+        .map(|g| (g, model_reading(sensors, target, g, bearing_deg, i)))
         .collect()
+}
+
+/// The simulator's noise-free reading of sensor `i` with `target` at
+/// `gap_mm` and `bearing_deg` (rounded, 0–1023).
+pub fn model_reading(
+    sensors: &IrSensors,
+    target: Target,
+    gap_mm: f64,
+    bearing_deg: f64,
+    i: usize,
+) -> f64 {
+    let v =
+        target.scene(gap_mm, bearing_deg).mean_response(sensors, i) + sensors.model.background_mean;
+    as_reading(v)
 }
 
 /// The rows of one target, grouped in order of first appearance.
