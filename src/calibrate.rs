@@ -561,8 +561,9 @@ pub fn calibrate(rows: &[SweepRow], start: &IrProfile, config: &FitConfig) -> Re
     start
         .validate()
         .map_err(|m| Error::invalid(format!("start profile: {m}")))?;
-    if !(config.prior_weight.is_finite() && config.prior_weight >= 0.0) {
-        return Err(Error::invalid("`prior_weight` must be a finite number ≥ 0"));
+    crate::error::require_non_negative("prior_weight", config.prior_weight)?;
+    if config.patience == 0 {
+        return Err(Error::field("patience", "must be at least 1"));
     }
     let x0 = params_of(start);
     let u0 = DVector::from_iterator(N_PARAMS, (0..N_PARAMS).map(|j| Scale::of(j).encode(x0[j])));
@@ -582,7 +583,7 @@ pub fn calibrate(rows: &[SweepRow], start: &IrProfile, config: &FitConfig) -> Re
         .with_ftol(config.tolerance)
         .with_xtol(config.tolerance)
         .with_gtol(config.tolerance)
-        .with_patience(config.patience.max(1))
+        .with_patience(config.patience)
         .minimize(problem);
     let mut profile = problem.profile(&problem.u);
     let (sd, rel) = estimate_noise(rows, &problem.means, profile.background_mean, start);

@@ -3,7 +3,7 @@
 
 use clap::{Parser, Subcommand};
 use irmodel::commands::{self, dataset, experiment, fuse, local_map, map, plan, plot, score};
-use irmodel::commands::{sense, train};
+use irmodel::commands::{calibrate, sense, sweep, train};
 use std::process::ExitCode;
 
 /// burn allocates small buffers on every tensor op; mimalloc makes batch-1
@@ -22,8 +22,13 @@ struct Cli {
 enum Command {
     /// Print the 8 raw IR readings of the simulated Khepera at given poses.
     Sense(sense::SenseArgs),
-    /// Generate the training set (points × rotations around the L obstacle).
+    /// Generate the training set (points × rotations around the L obstacle), or `import` one recorded on a robot.
     Dataset(dataset::DatasetArgs),
+    /// Fit an IR profile to measured sweeps (wall and cylinder at known gaps and bearings).
+    Calibrate(calibrate::CalibrateArgs),
+    /// Simulate sweep files from a profile, or check a profile against sweep files.
+    #[command(subcommand)]
+    Sweep(sweep::SweepCommand),
     /// Train the 12-10-1 inverse sensor model online (batch 1) until the block MSE reaches the target.
     Train(train::TrainArgs),
     /// Print the model's local map for raw IR readings (CSV: reading,x,y,p).
@@ -48,6 +53,8 @@ fn main() -> ExitCode {
     let result = match Cli::parse().command {
         Command::Sense(a) => sense::run(&a),
         Command::Dataset(a) => dataset::run(&a),
+        Command::Calibrate(a) => calibrate::run(&a),
+        Command::Sweep(c) => sweep::run(&c),
         Command::Train(a) => train::run(&a),
         Command::LocalMap(a) => local_map::run(&a),
         Command::Map(a) => map::run(&a),

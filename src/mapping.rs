@@ -14,7 +14,7 @@ use crate::error::{Error, Result};
 use crate::fusion::{Clamp, EvidenceGrid, Rule};
 use crate::geometry::Vec2;
 use crate::grid::{Grid, GridSpec, ProbabilityGrid};
-use crate::khepera::ir::IrSensors;
+use crate::khepera::ir::{IrProfile, IrSensors};
 use crate::khepera::sim::{random_free_pose, ExploreConfig, Explorer};
 use crate::khepera::{IrReading, Pose};
 use crate::rng::{rng_for, stream};
@@ -82,6 +82,9 @@ pub struct MapConfig {
     /// Saturation bounds of the accumulated evidence (None = no clamp).
     pub clamp: Option<Clamp>,
     pub explore: ExploreConfig,
+    /// IR profile the simulated robot senses with: a profile file
+    /// (`irmodel calibrate` writes one); `None`: the built-in default.
+    pub ir_profile: Option<String>,
 }
 
 /// Default K of `--calibrate-every`: every 50 iterations (about 0.5 m of travel).
@@ -117,7 +120,17 @@ impl Default for MapConfig {
             pose: PoseSource::Odometry,
             clamp: Some(crate::fusion::DEFAULT_CLAMP),
             explore: ExploreConfig::default(),
+            ir_profile: None,
         }
+    }
+}
+
+impl MapConfig {
+    /// The IR profile of [`MapConfig::ir_profile`] (read from its file).
+    pub fn profile(&self) -> Result<IrProfile> {
+        self.ir_profile
+            .as_deref()
+            .map_or_else(|| Ok(IrProfile::default()), IrProfile::load)
     }
 }
 
@@ -259,7 +272,7 @@ pub fn survey<M: InverseModel>(
     let mut robot = Explorer::new(
         arena,
         start,
-        IrSensors::default(),
+        IrSensors::new(config.profile()?),
         config.explore,
         config.seed,
     );

@@ -37,6 +37,8 @@ pub mod stream {
     pub const TABLE1_SONAR_NOISE: u64 = 101;
     /// Table 1 start/goal pairs (drawn from the pairs' own seed).
     pub const TABLE1_PAIRS: u64 = 102;
+    /// Sensor noise of simulated calibration sweeps (`irmodel sweep simulate`).
+    pub const SWEEP_NOISE: u64 = 110;
 }
 
 /// A ChaCha8 generator for `seed` on one of the [`stream`]s.

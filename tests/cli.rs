@@ -489,3 +489,243 @@ fn a_ros_map_can_be_the_arena() {
     );
     assert!(tmp.path().join("o/map.yaml").exists());
 }
+
+/// The repository root (where `experiments/` lives).
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn the_shipped_example_sweep_is_what_its_documented_command_writes() {
+    let tmp = tempfile::tempdir().unwrap();
+    let profile = repo().join("experiments/sweeps/robot-b.toml");
+    ok(
+        &[
+            "sweep",
+            "simulate",
+            "--profile",
+            profile.to_str().unwrap(),
+            "--bearings",
+            "-180:176:4",
+            "--seed",
+            "7",
+            "--out",
+            "robot-b.csv",
+        ],
+        tmp.path(),
+    );
+    let made = std::fs::read(tmp.path().join("robot-b.csv")).unwrap();
+    let shipped = std::fs::read(repo().join("experiments/sweeps/robot-b.csv")).unwrap();
+    assert!(made == shipped, "experiments/sweeps/robot-b.csv is stale");
+}
+
+#[test]
+fn calibrate_writes_a_profile_the_simulator_runs_with() {
+    let tmp = tempfile::tempdir().unwrap();
+    let sweeps = repo().join("experiments/sweeps/robot-b.csv");
+    ok(
+        &[
+            "calibrate",
+            "--sweeps",
+            sweeps.to_str().unwrap(),
+            "--out",
+            "fit/robot.toml",
+        ],
+        tmp.path(),
+    );
+    let text = std::fs::read_to_string(tmp.path().join("fit/robot.toml")).unwrap();
+    assert!(text.starts_with("# Fitted by `irmodel calibrate` to 3600 sweep rows"));
+    assert_eq!(text.matches("[[sensor]]").count(), 8);
+    assert!(
+        tmp.path().join("fit/robot.png").exists(),
+        "PNG beside the profile"
+    );
+    // The fitted profile reproduces the sweeps far better than the default.
+    let mae = |profile: &str| -> f64 {
+        let out = ok(
+            &[
+                "sweep",
+                "check",
+                "--profile",
+                profile,
+                "--sweeps",
+                sweeps.to_str().unwrap(),
+            ],
+            tmp.path(),
+        );
+        let line = out.lines().find(|l| l.starts_with("all rows")).unwrap();
+        line.split("MAE ")
+            .nth(1)
+            .unwrap()
+            .split(' ')
+            .next()
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (fitted, default) = (mae("fit/robot.toml"), mae("default"));
+    assert!(
+        fitted < 10.0 && default > 50.0,
+        "MAE fitted {fitted}, default {default}"
+    );
+    // Every simulator command takes it; the hash lands in the manifest.
+    ok(
+        &[
+            "sense",
+            "--pose",
+            "0.3,0.17,90",
+            "--ir-profile",
+            "fit/robot.toml",
+        ],
+        tmp.path(),
+    );
+    ok(
+        &[
+            "dataset",
+            "--points",
+            "4",
+            "--rotations",
+            "2",
+            "--ir-profile",
+            "fit/robot.toml",
+            "--out",
+            "ds",
+        ],
+        tmp.path(),
+    );
+    let manifest = std::fs::read_to_string(tmp.path().join("ds/manifest.json")).unwrap();
+    let hash = text
+        .split("sha256 of the values: ")
+        .nth(1)
+        .unwrap()
+        .split(')')
+        .next()
+        .unwrap();
+    assert!(
+        manifest.contains(hash) && manifest.contains("\"source\": \"simulated\""),
+        "{manifest}"
+    );
+    // Bad inputs: one line naming the file and line or field.
+    std::fs::write(tmp.path().join("bad.csv"), "target,radius_mm,gap_mm,bearing_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7\nwall,,-3,0,1,1,1,1,1,1,1,1\n").unwrap();
+    let e = fails(
+        &["calibrate", "--sweeps", "bad.csv", "--out", "x.toml"],
+        tmp.path(),
+    );
+    assert!(
+        e.contains("bad.csv") && e.contains("line 2") && e.contains("gap_mm"),
+        "{e}"
+    );
+    assert!(!tmp.path().join("x.toml").exists());
+    let bad = text.replacen("decay_mm = ", "decay_mm = -", 1);
+    std::fs::write(tmp.path().join("bad.toml"), bad).unwrap();
+    let e = fails(
+        &["sense", "--pose", "0.3,0.17,90", "--ir-profile", "bad.toml"],
+        tmp.path(),
+    );
+    assert!(
+        e.contains("bad.toml") && e.contains("sensor[0].decay_mm"),
+        "{e}"
+    );
+    let e = fails(
+        &[
+            "calibrate",
+            "--sweeps",
+            sweeps.to_str().unwrap(),
+            "--out",
+            "y.toml",
+            "--prior-weight",
+            "-1",
+        ],
+        tmp.path(),
+    );
+    assert!(e.contains("--prior-weight"), "{e}");
+}
+
+#[test]
+fn dataset_import_builds_a_set_train_accepts() {
+    let tmp = tempfile::tempdir().unwrap();
+    // Readings at measured poses: here simulated by `sense` at 6 points × 4 headings.
+    let mut csv = String::from("x,y,theta_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7\n");
+    for (x, y) in [
+        (0.1, 0.1),
+        (0.3, 0.15),
+        (0.45, 0.3),
+        (0.3, 0.5),
+        (0.1, 0.45),
+        (0.5, 0.5),
+    ] {
+        for t in [0, 90, 180, 270] {
+            let r = ok(&["sense", "--pose", &format!("{x},{y},{t}")], tmp.path());
+            csv.push_str(&format!("{x},{y},{t},{}\n", r.trim().replace(' ', ",")));
+        }
+    }
+    std::fs::write(tmp.path().join("rec.csv"), &csv).unwrap();
+    ok(
+        &[
+            "dataset",
+            "import",
+            "--readings",
+            "rec.csv",
+            "--arena",
+            "l-obstacle",
+            "--out",
+            "real",
+        ],
+        tmp.path(),
+    );
+    let manifest = std::fs::read_to_string(tmp.path().join("real/manifest.json")).unwrap();
+    assert!(manifest.contains("\"source\": \"imported\""), "{manifest}");
+    ok(
+        &[
+            "train",
+            "--dataset",
+            "real",
+            "--out",
+            "m",
+            "--max-steps",
+            "2000",
+            "--block",
+            "500",
+        ],
+        tmp.path(),
+    );
+    let meta = std::fs::read_to_string(tmp.path().join("m/metadata.json")).unwrap();
+    assert!(
+        meta.contains("\"source\": \"imported\""),
+        "model metadata records the source"
+    );
+    // A pose inside the L is refused with its line.
+    std::fs::write(
+        tmp.path().join("bad.csv"),
+        format!("{csv}0.22,0.3,0,1,2,3,4,5,6,7,8\n"),
+    )
+    .unwrap();
+    let e = fails(
+        &[
+            "dataset",
+            "import",
+            "--readings",
+            "bad.csv",
+            "--arena",
+            "l-obstacle",
+            "--out",
+            "x",
+        ],
+        tmp.path(),
+    );
+    assert!(e.contains("line 26") && e.contains("overlaps"), "{e}");
+    assert!(!tmp.path().join("x").exists());
+    // The plain `dataset` command still works beside the subcommand.
+    ok(
+        &[
+            "dataset",
+            "--points",
+            "3",
+            "--rotations",
+            "1",
+            "--out",
+            "plain",
+        ],
+        tmp.path(),
+    );
+}

@@ -1,13 +1,47 @@
-//! `irmodel dataset`: generates and saves the training set.
+//! `irmodel dataset`: generates and saves the training set;
+//! `irmodel dataset import`: builds one from readings a real robot recorded.
 
 use crate::dataset::{Dataset, DatasetConfig};
 use crate::error::Result;
 use crate::khepera::ir::IrSensors;
-use clap::Args;
+use crate::khepera::profile::IrProfile;
+use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
 
 #[derive(Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct DatasetArgs {
+    #[command(subcommand)]
+    pub command: Option<DatasetCommand>,
+    #[command(flatten)]
+    pub generate: GenerateArgs,
+}
+
+#[derive(Subcommand)]
+pub enum DatasetCommand {
+    /// Build a dataset from readings a real robot recorded at measured poses in a known arena.
+    Import(ImportArgs),
+}
+
+#[derive(Args)]
+pub struct ImportArgs {
+    /// Recorded readings (CSV: x,y,theta_deg,ir0..ir7, optionally point,rotation).
+    #[arg(long, value_name = "FILE.csv")]
+    pub readings: PathBuf,
+    /// The arena the robot was in (built-in name or file).
+    #[arg(long)]
+    pub arena: String,
+    /// Output folder (receives poses.csv and manifest.json).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// The robot's calibrated IR profile, recorded in the manifest (readings are used as they are).
+    #[arg(long, value_name = "PROFILE.toml")]
+    pub ir_profile: Option<String>,
+}
+
+/// The flags of `irmodel dataset` (generation).
+#[derive(Args)]
+pub struct GenerateArgs {
     /// Arena (built-in name or file).
     #[arg(long, default_value = "l-obstacle")]
     pub arena: String,
@@ -26,9 +60,34 @@ pub struct DatasetArgs {
     /// Record the noise-free mean response instead of noisy readings.
     #[arg(long)]
     pub no_noise: bool,
+    /// IR profile the simulated robot senses with: `default` or a profile file (`irmodel calibrate` writes one).
+    #[arg(long, value_name = "PROFILE.toml", default_value = crate::khepera::profile::DEFAULT_NAME)]
+    pub ir_profile: String,
 }
 
 pub fn run(a: &DatasetArgs) -> Result<()> {
+    match &a.command {
+        Some(DatasetCommand::Import(i)) => import(i),
+        None => generate_command(&a.generate),
+    }
+}
+
+fn import(a: &ImportArgs) -> Result<()> {
+    let profile = a.ir_profile.as_deref().map(IrProfile::load).transpose()?;
+    let d = crate::dataset_import::import(&a.readings, &a.arena, profile.as_ref())?;
+    d.save(&a.out)?;
+    eprintln!(
+        "imported {} readings at {} points from {} into {}",
+        d.samples.len(),
+        d.manifest.points,
+        a.readings.display(),
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn generate_command(a: &GenerateArgs) -> Result<()> {
+    let sensors = IrSensors::new(IrProfile::load(&a.ir_profile)?);
     let config = DatasetConfig {
         arena: a.arena.clone(),
         points: a.points,
@@ -36,14 +95,19 @@ pub fn run(a: &DatasetArgs) -> Result<()> {
         seed: a.seed,
         noise: !a.no_noise,
     };
-    generate(&config, &a.out)
+    generate_with(&config, &sensors, &a.out)
         .map(|_| ())
         .map_err(|e| e.for_flags(&[("points", "--points"), ("rotations", "--rotations")]))
 }
 
-/// Generates the set of `config`, saves it to `out` and says so.
+/// Generates the set of `config` (default IR profile), saves it to `out` and says so.
 pub fn generate(config: &DatasetConfig, out: &Path) -> Result<Dataset> {
-    let d = Dataset::generate(config, &IrSensors::default())?;
+    generate_with(config, &IrSensors::default(), out)
+}
+
+/// [`generate`] with the given sensors.
+fn generate_with(config: &DatasetConfig, sensors: &IrSensors, out: &Path) -> Result<Dataset> {
+    let d = Dataset::generate(config, sensors)?;
     d.save(out)?;
     eprintln!(
         "wrote {} poses ({} points × {} rotations) to {}",

@@ -73,13 +73,17 @@ fn table2(a: &RunArgs) -> Result<()> {
     let config = a.config(Table2Config::load)?;
     let seeds = a.seed_list()?;
     let t0 = std::time::Instant::now();
+    let profile_sha256 = config.map.profile()?.hash();
     let model = model_or_default(config.model.as_deref())?;
     let report = table2::run(&config, &model, &seeds, &Bar::new())?;
     let out = &a.out("table2");
     let csv = out.join("table2.csv");
     crate::io::write_atomic(&csv, &rows_csv(&csv, &report.rows)?)?;
     crate::io::write_json(&out.join("pairs.json"), &report.pairs)?;
-    crate::io::write_json(&out.join("config.json"), &config)?;
+    let mut settings = serde_json::to_value(&config)
+        .map_err(|e| Error::invalid(format!("cannot encode the config: {e}")))?;
+    settings["ir_profile_sha256"] = profile_sha256.into();
+    crate::io::write_json(&out.join("config.json"), &settings)?;
     let arena = Arena::load(&config.arena)?;
     for m in &report.first_seed {
         let overlays = [

@@ -32,6 +32,9 @@ pub struct MapConfigArgs {
     /// Place local maps with the `odometry` estimate or the `truth` pose.
     #[arg(long, default_value = "odometry")]
     pub pose: PoseSource,
+    /// IR profile the simulated robot senses with [default: the built-in profile].
+    #[arg(long, value_name = "PROFILE.toml")]
+    pub ir_profile: Option<String>,
 }
 
 impl MapConfigArgs {
@@ -43,6 +46,7 @@ impl MapConfigArgs {
             seed: self.seed,
             calibrate_every: self.calibrate_every,
             pose: self.pose,
+            ir_profile: self.ir_profile.clone(),
             ..MapConfig::default()
         }
     }
@@ -94,6 +98,7 @@ pub fn run(a: &MapArgs) -> Result<()> {
     config.validate().map_err(|e| e.for_flags(&FLAGS))?;
     let rule = Rule::parse(&a.fusion)?;
     let arena = Arena::load(&a.arena)?;
+    let profile_sha256 = config.profile()?.hash();
     let model = model_or_default(a.model.as_deref())?;
     let bar = super::Bar::new();
     bar.start(config.iterations as u64, &format!("map {}", rule.name()));
@@ -138,6 +143,7 @@ pub fn run(a: &MapArgs) -> Result<()> {
         "model_sha256": model.model_hash(),
         "seed": config.seed,
         "settings": config,
+        "ir_profile_sha256": profile_sha256,
         "timing": {
             "seconds": seconds,
             "iterations_per_second": config.iterations as f64 / seconds.max(1e-12),

@@ -3,6 +3,7 @@
 //! prints. It is the only layer that prints, draws progress bars or decides
 //! policy (such as training the built-in default model when it is missing).
 
+pub mod calibrate;
 pub mod dataset;
 pub mod experiment;
 pub mod fuse;
@@ -12,6 +13,7 @@ pub mod plan;
 pub mod plot;
 pub mod score;
 pub mod sense;
+pub mod sweep;
 pub mod train;
 
 use crate::dataset::{Dataset, DatasetConfig};

@@ -25,6 +25,9 @@ pub enum PlotCommand {
     },
     /// The simulated IR reading against distance and incidence angle, per sensor.
     IrResponse {
+        /// IR profile: `default` or a profile file (`irmodel calibrate` writes one).
+        #[arg(long, value_name = "PROFILE.toml", default_value = crate::khepera::profile::DEFAULT_NAME)]
+        ir_profile: String,
         #[arg(long, default_value = "experiments/plots/ir-response.png")]
         out: PathBuf,
     },
@@ -78,8 +81,9 @@ pub fn run(cmd: &PlotCommand) -> Result<()> {
             crate::plot::arena::plot_arena(&a, &points, out)?;
             wrote(out);
         }
-        PlotCommand::IrResponse { out } => {
-            crate::plot::ir::plot_ir_response(&IrSensors::default(), out)?;
+        PlotCommand::IrResponse { ir_profile, out } => {
+            let profile = crate::khepera::profile::IrProfile::load(ir_profile)?;
+            crate::plot::ir::plot_ir_response(&IrSensors::new(profile), out)?;
             wrote(out);
         }
         PlotCommand::Pinfo { out } => {

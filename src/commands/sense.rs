@@ -29,6 +29,9 @@ pub struct SenseArgs {
     /// Seed of the sensor noise.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// IR profile: `default` or a profile file (`irmodel calibrate` writes one).
+    #[arg(long, value_name = "PROFILE.toml", default_value = crate::khepera::profile::DEFAULT_NAME)]
+    pub ir_profile: String,
 }
 
 /// Prints one line of 8 readings per pose, in input order.
@@ -56,7 +59,7 @@ pub fn run(a: &SenseArgs) -> Result<()> {
             "no poses: give --pose X,Y,THETA_DEG or --poses FILE.csv",
         ));
     }
-    let sensors = IrSensors::default();
+    let sensors = IrSensors::new(crate::khepera::profile::IrProfile::load(&a.ir_profile)?);
     let mut rng = rng_for(a.seed, stream::SENSOR_NOISE);
     let mut out = String::new();
     for (label, pose) in &all {

@@ -316,6 +316,9 @@ impl IrProfile {
         for line in header.lines() {
             out.push_str(&format!("# {line}\n").replace("# \n", "#\n"));
         }
+        if !header.is_empty() {
+            out.push_str("#\n");
+        }
         out.push_str(&format!(
             "# IR profile for irmodel's Khepera I infrared model (sha256 of the values: {}).\n\
              # One ray off a sensor's axis by δ, hitting a surface at distance d (from the\n\

@@ -46,6 +46,12 @@ pub struct DatasetInfo {
     pub robot: RobotParams,
     /// Position (x, y) of every dataset point, by point id.
     pub points: Vec<[f64; 2]>,
+    /// Simulated or imported readings (from the manifest).
+    #[serde(default)]
+    pub source: crate::dataset::Source,
+    /// SHA-256 of the IR profile the readings were simulated with (from the manifest).
+    #[serde(default)]
+    pub ir_profile_sha256: Option<String>,
 }
 
 impl DatasetInfo {
@@ -69,6 +75,8 @@ impl DatasetInfo {
             noise: d.manifest.noise,
             robot: d.manifest.robot.clone(),
             points,
+            source: d.manifest.source,
+            ir_profile_sha256: d.manifest.ir_profile_sha256.clone(),
         }
     }
 }

@@ -3,6 +3,7 @@
 //! fontconfig. Every PNG is encoded in memory and written atomically.
 
 pub mod arena;
+pub mod calibration;
 pub mod experiment;
 pub mod ir;
 pub mod local_maps;

@@ -1,0 +1,87 @@
+//! `irmodel calibrate`: fits an IR profile to measured sweeps; writes the
+//! profile (commented TOML with the fit's residuals) and a PNG of measured
+//! against fitted readings.
+
+use super::wrote;
+use crate::calibrate::{calibrate, describe, FitConfig};
+use crate::error::Result;
+use crate::khepera::profile::IrProfile;
+use clap::Args;
+use std::path::PathBuf;
+
+#[derive(Args)]
+pub struct CalibrateArgs {
+    /// A sweep file (CSV: target,radius_mm,gap_mm,bearing_deg,ir0..ir7); repeatable.
+    #[arg(long = "sweeps", value_name = "FILE.csv", required = true)]
+    pub sweeps: Vec<PathBuf>,
+    /// Where to write the fitted profile.
+    #[arg(long, value_name = "PROFILE.toml")]
+    pub out: PathBuf,
+    /// The PNG of measured against fitted readings [default: --out with extension .png].
+    #[arg(long, value_name = "FILE.png")]
+    pub png: Option<PathBuf>,
+    /// Profile the fit starts from and is gently pulled toward: `default` or a profile file.
+    #[arg(long, default_value = crate::khepera::profile::DEFAULT_NAME)]
+    pub start: String,
+    /// Weight of the pull toward the start profile (0: none).
+    #[arg(long, default_value_t = FitConfig::default().prior_weight)]
+    pub prior_weight: f64,
+}
+
+pub fn run(a: &CalibrateArgs) -> Result<()> {
+    let start = IrProfile::load(&a.start)?;
+    let mut rows = Vec::new();
+    let mut sources = Vec::new();
+    for f in &a.sweeps {
+        let r = crate::sweep::load(f)?;
+        sources.push(format!(
+            "{} ({} rows, sha256 {})",
+            f.display(),
+            r.len(),
+            crate::io::file_sha256(f)?
+        ));
+        rows.extend(r);
+    }
+    let config = FitConfig {
+        prior_weight: a.prior_weight,
+        ..FitConfig::default()
+    };
+    let t0 = std::time::Instant::now();
+    let cal = calibrate(&rows, &start, &config)
+        .map_err(|e| e.for_flags(&[("prior_weight", "--prior-weight")]))?;
+    let seconds = t0.elapsed().as_secs_f64();
+    if !cal.converged {
+        eprintln!(
+            "warning: the fit stopped before converging ({}); the profile is the best found",
+            cal.termination
+        );
+    }
+    let header = format!(
+        "Fitted by `irmodel calibrate` to {} sweep rows in {seconds:.1} s ({} evaluations, {}):\n{}\n\
+         Start profile: {} (sha256 {}), prior weight {}.\n\n\
+         Before (start profile on these sweeps):\n{}\nAfter (this profile on these sweeps):\n{}",
+        rows.len(),
+        cal.evaluations,
+        cal.termination,
+        sources.join("\n"),
+        a.start,
+        start.hash(),
+        config.prior_weight,
+        describe(&cal.before),
+        describe(&cal.after),
+    );
+    let png = a.png.clone().unwrap_or_else(|| a.out.with_extension("png"));
+    crate::io::write_string(&a.out, &cal.profile.to_toml(&header))?;
+    crate::plot::calibration::plot_calibration(&rows, &cal.profile, &png)?;
+    eprintln!(
+        "fitted {} rows in {seconds:.1} s: MAE on informative readings {:.1} -> {:.1} counts (RMSE {:.1} -> {:.1})",
+        rows.len(),
+        cal.before.overall.mae,
+        cal.after.overall.mae,
+        cal.before.overall.rmse,
+        cal.after.overall.rmse
+    );
+    wrote(&a.out);
+    wrote(&png);
+    Ok(())
+}
