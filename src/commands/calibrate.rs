@@ -24,7 +24,7 @@ pub struct CalibrateArgs {
     #[arg(long, default_value = crate::khepera::profile::DEFAULT_NAME)]
     pub start: String,
     /// Weight of the pull toward the start profile (0: none).
-    #[arg(long, default_value_t = FitConfig::default().prior_weight)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = FitConfig::default().prior_weight)]
     pub prior_weight: f64,
 }
 
