@@ -106,7 +106,7 @@ pub enum Source {
     /// Simulated by `irmodel dataset`.
     #[default]
     Simulated,
-    /// Recorded on a robot and read by [`crate::dataset_import`].
+    /// Recorded on a robot and read by `irmodel dataset import`.
     Imported,
 }
 

@@ -13,8 +13,9 @@
 //!
 //! <!-- layers -->
 //! `error`, `limits`, `io`, `staged`, `rng`, `progress`, `geometry`, `grid`,
-//! `arena`, `coverage`, `khepera`, `dataset`, `model`, `fusion`, `mapping`,
-//! `planning`, `metrics`, `sonar`, `experiment`, `plot`, `commands`
+//! `arena`, `coverage`, `khepera`, `csvfields`, `sweep`, `calibrate`,
+//! `dataset`, `dataset_import`, `model`, `fusion`, `mapping`, `planning`,
+//! `metrics`, `sonar`, `experiment`, `plot`, `commands`
 //! <!-- /layers -->
 //!
 //! The library proper ends with `experiment`: it prints nothing and knows
