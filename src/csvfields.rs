@@ -1,31 +1,13 @@
 //! Line-numbered reading of small CSV tables (sweep files, recorded
-//! readings): a bounded read, the header, and field parsers whose errors
-//! name the file, the line and the column.
+//! readings): the header, the records, and field parsers whose errors name
+//! the file, the line and the column.
 
 use crate::error::{Error, Result};
 use crate::khepera::{IrReading, IR_MAX, N_SENSORS};
-use std::io::Read;
 use std::path::Path;
 
 /// The names of the eight reading columns, sensor 0 first.
 pub const IR_COLUMNS: [&str; N_SENSORS] = ["ir0", "ir1", "ir2", "ir3", "ir4", "ir5", "ir6", "ir7"];
-
-/// Reads a text file of at most `max_bytes`, refusing larger ones before
-/// reading them whole.
-pub fn read_bounded(path: &Path, max_bytes: u64) -> Result<String> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut text = String::new();
-    file.take(max_bytes + 1)
-        .read_to_string(&mut text)
-        .map_err(|e| Error::io(path, e))?;
-    if text.len() as u64 > max_bytes {
-        return Err(Error::format(
-            path,
-            format!("larger than {max_bytes} bytes; split it into several files"),
-        ));
-    }
-    Ok(text)
-}
 
 /// A parsed table: the header's column names and each data record with
 /// its line number (blank lines and `#` comment lines are skipped).
@@ -80,7 +62,10 @@ pub fn number(path: &Path, line: usize, name: &str, s: &str) -> Result<f64> {
         .ok_or_else(|| {
             Error::format(
                 path,
-                format!("line {line}: `{name}` expects a finite number, got `{s}`"),
+                format!(
+                    "line {line}: `{name}` expects a finite number, got `{}`",
+                    s.escape_debug()
+                ),
             )
         })
 }
@@ -91,7 +76,10 @@ pub fn whole(path: &Path, line: usize, name: &str, s: &str, max: f64) -> Result<
         Ok(v) if v.fract() == 0.0 && (0.0..=max).contains(&v) => Ok(v),
         _ => Err(Error::format(
             path,
-            format!("line {line}: `{name}` expects an integer in 0..={max}, got `{s}`"),
+            format!(
+                "line {line}: `{name}` expects an integer in 0..={max}, got `{}`",
+                s.escape_debug()
+            ),
         )),
     }
 }

@@ -4,9 +4,11 @@
 //! Input (CSV, `#` lines are comments; columns in any order):
 //! `x,y,theta_deg,ir0..ir7`, optionally with `point` (and `rotation`).
 //! x, y in metres in the arena's frame, theta in degrees CCW from +x.
-//! Without `point`, rows at the same (x, y) form one point, numbered in
-//! order of first appearance; without `rotation`, a point's rows are
-//! numbered in file order. Training holds out whole points for validation.
+//! A point is the rows with the same `point` label (any whole number), or,
+//! without that column, the rows at the same (x, y); points are numbered
+//! 0, 1, … in order of first appearance (training holds out whole points
+//! for validation). A point's rows are numbered 0, 1, … by their `rotation`
+//! label (unique within the point), or in file order without that column.
 
 use crate::arena::Arena;
 use crate::csvfields::{self, IR_COLUMNS};
@@ -14,31 +16,30 @@ use crate::dataset::{Dataset, Manifest, Sample, Source, FORMAT_VERSION};
 use crate::error::{Error, Result};
 use crate::khepera::profile::IrProfile;
 use crate::khepera::{Pose, RobotParams, BODY_RADIUS, N_SENSORS};
+use crate::limits::{self, Quantity};
 use std::path::Path;
 
-/// Largest readings file read (bytes).
-pub const MAX_READINGS_BYTES: u64 = 64 << 20;
-/// Largest point id accepted.
-pub const MAX_POINT_ID: f64 = 999_999.0;
+/// Largest `point` or `rotation` label accepted.
+pub const MAX_LABEL: f64 = 1e9;
 
 /// Reads `path` and builds a dataset in `arena` (a built-in name or file).
 /// `profile`, when given, is recorded as the robot's IR model (e.g. the one
 /// calibrated for this robot); otherwise the default is.
 pub fn import(path: &Path, arena: &str, profile: Option<&IrProfile>) -> Result<Dataset> {
     let a = Arena::load(arena)?;
-    let text = csvfields::read_bounded(path, MAX_READINGS_BYTES)?;
-    let samples = parse_readings(path, &text, &a)?;
+    let samples = parse_readings(path, &crate::io::read_string(path)?, &a)?;
     let points = samples.iter().map(|s| s.point).max().map_or(0, |m| m + 1);
     let mut per_point = vec![0usize; points];
     for s in &samples {
         per_point[s.point] += 1;
     }
+    // Ids are dense (every point has rows), as `Dataset::load` checks.
     let manifest = Manifest {
         format_version: FORMAT_VERSION,
         arena: arena.to_string(),
         arena_name: a.name.clone(),
         seed: 0,
-        points: per_point.iter().filter(|&&n| n > 0).count(),
+        points,
         rotations: per_point.iter().copied().max().unwrap_or(0),
         rows: samples.len(),
         noise: true,
@@ -67,7 +68,8 @@ pub fn parse_readings(path: &Path, text: &str, arena: &Arena) -> Result<Vec<Samp
             return Err(Error::format(
                 path,
                 format!(
-                    "line 1: {what} column `{h}` (expected the columns {expected}, in any order)"
+                    "line 1: {what} column `{}` (expected the columns {expected}, in any order)",
+                    h.escape_debug()
                 ),
             ));
         }
@@ -92,15 +94,24 @@ pub fn parse_readings(path: &Path, text: &str, arena: &Arena) -> Result<Vec<Samp
             "line 1: a `rotation` column needs a `point` column",
         ));
     }
+    limits::current()
+        .check(Quantity::DatasetRows, "rows", table.rows.len() as u64)
+        .map_err(|e| Error::format(path, e.to_string()))?;
     let [w, h] = arena.size;
-    let mut positions: Vec<(u64, u64)> = Vec::new();
-    let mut counts: Vec<usize> = Vec::new();
+    // Point labels (given, or the position's bits) → ids in order of first appearance.
+    let mut labels: Vec<(u64, u64)> = Vec::new();
+    // Per point: (rotation label, row index, line) of each row.
+    let mut members: Vec<Vec<(u64, usize, usize)>> = Vec::new();
     let mut samples = Vec::with_capacity(table.rows.len());
     for (line, f) in &table.rows {
         let line = *line;
         let x = csvfields::number(path, line, "x", &f[cx])?;
         let y = csvfields::number(path, line, "y", &f[cy])?;
-        let theta = csvfields::number(path, line, "theta_deg", &f[ct])?;
+        let theta = limits::check_heading_deg(
+            "theta_deg",
+            csvfields::number(path, line, "theta_deg", &f[ct])?,
+        )
+        .map_err(|e| Error::format(path, format!("line {line}: {e}")))?;
         let ir = csvfields::readings(path, line, f, &ir_cols)?;
         if !(x > 0.0 && y > 0.0 && x < w && y < h) {
             return Err(Error::format(
@@ -120,30 +131,43 @@ pub fn parse_readings(path: &Path, text: &str, arena: &Arena) -> Result<Vec<Samp
                 ),
             ));
         }
-        let point = match cp {
-            Some(c) => csvfields::whole(path, line, "point", &f[c], MAX_POINT_ID)? as usize,
-            None => {
-                let key = (x.to_bits(), y.to_bits());
-                positions.iter().position(|p| *p == key).unwrap_or_else(|| {
-                    positions.push(key);
-                    positions.len() - 1
-                })
-            }
+        let label = match cp {
+            Some(c) => (
+                csvfields::whole(path, line, "point", &f[c], MAX_LABEL)? as u64,
+                0,
+            ),
+            None => (x.to_bits(), y.to_bits()),
         };
-        if counts.len() <= point {
-            counts.resize(point + 1, 0);
-        }
+        let point = labels.iter().position(|l| *l == label).unwrap_or_else(|| {
+            labels.push(label);
+            members.push(Vec::new());
+            labels.len() - 1
+        });
         let rotation = match cr {
-            Some(c) => csvfields::whole(path, line, "rotation", &f[c], MAX_POINT_ID)? as usize,
-            None => counts[point],
+            Some(c) => csvfields::whole(path, line, "rotation", &f[c], MAX_LABEL)? as u64,
+            None => members[point].len() as u64,
         };
-        counts[point] += 1;
+        if let Some(&(_, _, first)) = members[point].iter().find(|m| m.0 == rotation) {
+            return Err(Error::format(
+                path,
+                format!(
+                    "line {line}: rotation {rotation} of this point is already on line {first}"
+                ),
+            ));
+        }
+        members[point].push((rotation, samples.len(), line));
         samples.push(Sample {
             point,
-            rotation,
+            rotation: 0,
             pose: Pose::new(x, y, theta.to_radians()),
             ir,
         });
+    }
+    for m in &mut members {
+        m.sort_unstable();
+        for (k, &(_, row, _)) in m.iter().enumerate() {
+            samples[row].rotation = k;
+        }
     }
     if samples.is_empty() {
         return Err(Error::format(path, "no data rows after the header"));
@@ -189,15 +213,23 @@ mod tests {
             .unwrap()
             .contains("\"source\": \"imported\""));
 
-        // Columns in another order, with explicit point ids, and a profile recorded.
-        let text =
-            "point,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,theta_deg,y,x\n7,1,2,3,4,5,6,7,8,45,0.1,0.1\n";
-        let (_dir, p) = write(text);
+        // Columns in another order, point and rotation labels renumbered
+        // densely (labels 7 and 3; rotations 40 and 10), a profile recorded.
+        let text = "point,rotation,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,theta_deg,y,x\n\
+            7,40,1,2,3,4,5,6,7,8,45,0.1,0.1\n3,0,1,1,1,1,1,1,1,1,0,0.5,0.5\n7,10,8,7,6,5,4,3,2,1,90,0.1,0.1\n";
+        let (dir2, p) = write(text);
         let prof = IrProfile::default();
         let d = import(&p, "l-obstacle", Some(&prof)).unwrap();
-        assert_eq!(d.samples[0].point, 7);
+        let ids: Vec<[usize; 2]> = d.samples.iter().map(|s| [s.point, s.rotation]).collect();
+        assert_eq!(ids, [[0, 1], [1, 0], [0, 0]]);
         assert_eq!(d.samples[0].ir, [1, 2, 3, 4, 5, 6, 7, 8]);
         assert_eq!(d.manifest.ir_profile_sha256, Some(prof.hash()));
+        assert_eq!((d.manifest.points, d.manifest.rotations), (2, 2));
+        d.save(&dir2.path().join("set")).unwrap();
+        assert_eq!(
+            Dataset::load(&dir2.path().join("set")).unwrap().samples,
+            d.samples
+        );
     }
 
     #[test]
@@ -283,6 +315,12 @@ mod tests {
                 "line 2",
                 "`point` expects an integer",
             ),
+            (
+                format!("{HEAD},point,rotation\n0.1,0.1,0,1,2,3,4,5,6,7,8,1,5\n0.1,0.1,9,1,2,3,4,5,6,7,8,1,5\n"),
+                "line 3",
+                "already on line 2",
+            ),
+            (format!("{HEAD}\n0.1,0.1,1e300,1,2,3,4,5,6,7,8\n"), "line 2", "theta_deg"),
             (format!("{HEAD}\n"), "", "no data rows"),
         ];
         for (text, line, want) in cases {

@@ -43,8 +43,6 @@ pub const HEADER: [&str; 4 + N_SENSORS] = [
     "ir6",
     "ir7",
 ];
-/// Largest sweep file read (bytes).
-pub const MAX_SWEEP_BYTES: u64 = 32 << 20;
 /// Largest gap and cylinder radius accepted (mm).
 pub const MAX_GAP_MM: f64 = 1000.0;
 pub const MAX_RADIUS_MM: f64 = 1000.0;
@@ -185,9 +183,9 @@ impl SweepRow {
     }
 }
 
-/// Reads a sweep file (at most [`MAX_SWEEP_BYTES`]).
+/// Reads a sweep file (bounded by the input-size limit, [`crate::limits`]).
 pub fn load(path: &Path) -> Result<Vec<SweepRow>> {
-    parse(path, &csvfields::read_bounded(path, MAX_SWEEP_BYTES)?)
+    parse(path, &crate::io::read_string(path)?)
 }
 
 /// Parses sweep CSV text; a bad row is refused with its line and column.
@@ -209,7 +207,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Vec<SweepRow>> {
             "wall" => {
                 return Err(err(format!(
                     "`radius_mm` must be empty for a wall, got `{}`",
-                    f[1]
+                    f[1].escape_debug()
                 )))
             }
             "cylinder" if f[1].is_empty() => {
@@ -229,7 +227,8 @@ pub fn parse(path: &Path, text: &str) -> Result<Vec<SweepRow>> {
             }
             other => {
                 return Err(err(format!(
-                    "unknown `target` `{other}` (expected `wall` or `cylinder`)"
+                    "unknown `target` `{}` (expected `wall` or `cylinder`)",
+                    other.escape_debug()
                 )))
             }
         };
@@ -389,15 +388,6 @@ mod tests {
         assert!(e.contains("no header"), "{e}");
         let e = parse(Path::new("s.csv"), HEAD).unwrap_err().to_string();
         assert!(e.contains("no data rows"), "{e}");
-    }
-
-    #[test]
-    fn oversized_files_are_refused_before_reading() {
-        let dir = tempfile::tempdir().unwrap();
-        let p = dir.path().join("big.csv");
-        std::fs::write(&p, "x".repeat(2000)).unwrap();
-        let e = csvfields::read_bounded(&p, 1000).unwrap_err().to_string();
-        assert!(e.contains("larger than 1000 bytes"), "{e}");
     }
 
     #[test]

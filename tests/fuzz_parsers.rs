@@ -375,6 +375,34 @@ fn pose_and_reading_files() {
 }
 
 #[test]
+fn ir_profiles_sweeps_and_recorded_readings() {
+    let profile = repo("experiments/sweeps/robot-b.toml");
+    fuzz("IR profile TOML", vec![profile], |b| {
+        irmodel::khepera::profile::IrProfile::from_toml(Path::new("p.toml"), &text(b))
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    });
+    let sweep: Vec<u8> = repo("experiments/sweeps/robot-b.csv")
+        .split(|&c| c == b'\n')
+        .take(40)
+        .flat_map(|l| l.iter().copied().chain([b'\n']))
+        .collect();
+    let cylinder = b"target,radius_mm,gap_mm,bearing_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7\n# c\ncylinder,12.5,9,-30,1,2,3,4,5,6,7,1023\nwall,,5,0,0,0,0,0,0,0,0,0\n".to_vec();
+    fuzz("sweep CSV", vec![sweep, cylinder], |b| {
+        irmodel::sweep::parse(Path::new("s.csv"), &text(b))
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    });
+    let arena = Arena::load("l-obstacle").unwrap();
+    let recorded = b"x,y,theta_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,point,rotation\n0.1,0.1,0,1,2,3,4,5,6,7,8,4,1\n0.1,0.1,90,1,2,3,4,5,6,7,8,4,0\n0.5,0.5,-45,9,9,9,9,9,9,9,9,2,0\n".to_vec();
+    fuzz("recorded readings CSV", vec![recorded], |b| {
+        irmodel::dataset_import::parse_readings(Path::new("r.csv"), &text(b), &arena)
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    });
+}
+
+#[test]
 fn mutations_do_what_they_say() {
     let mut b = b"size = [1.0, 0.8]".to_vec();
     apply(&mut b, &Mutation::Number(1, 3));

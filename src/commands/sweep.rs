@@ -68,7 +68,8 @@ pub fn run(cmd: &SweepCommand) -> Result<()> {
 fn parse_target(s: &str) -> Result<Target> {
     let bad = || {
         Error::invalid(format!(
-            "--targets: expected `wall` or `cylinder:RADIUS_MM`, got `{s}`"
+            "--targets: expected `wall` or `cylinder:RADIUS_MM`, got `{}`",
+            s.escape_debug()
         ))
     };
     match s.split_once(':') {
@@ -78,7 +79,8 @@ fn parse_target(s: &str) -> Result<Target> {
                 Ok(Target::Cylinder { radius_mm })
             }
             _ => Err(Error::invalid(format!(
-                "--targets: the cylinder radius must be in (0, {MAX_RADIUS_MM}] mm, got `{r}`"
+                "--targets: the cylinder radius must be in (0, {MAX_RADIUS_MM}] mm, got `{}`",
+                r.escape_debug()
             ))),
         },
         _ => Err(bad()),

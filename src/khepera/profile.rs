@@ -24,9 +24,6 @@ use serde::{Deserialize, Deserializer, Serialize};
 use std::path::Path;
 use toml::Spanned;
 
-/// Largest profile file read (bytes).
-pub const MAX_PROFILE_BYTES: u64 = 1 << 20;
-
 /// The name that selects the built-in profile instead of a file.
 pub const DEFAULT_NAME: &str = "default";
 
@@ -223,15 +220,6 @@ impl IrProfile {
             return Ok(IrProfile::default());
         }
         let path = Path::new(name_or_path);
-        let len = std::fs::metadata(path)
-            .map_err(|e| Error::io(path, e))?
-            .len();
-        if len > MAX_PROFILE_BYTES {
-            return Err(Error::format(
-                path,
-                format!("{len} bytes; a profile is at most {MAX_PROFILE_BYTES}"),
-            ));
-        }
         IrProfile::from_toml(path, &crate::io::read_string(path)?)
     }
 
