@@ -605,6 +605,23 @@ fn calibrate_writes_a_profile_the_simulator_runs_with() {
         manifest.contains(hash) && manifest.contains("\"source\": \"simulated\""),
         "{manifest}"
     );
+    let m = model_dir().to_str().unwrap();
+    ok(
+        &[
+            "map",
+            "--model",
+            m,
+            "--iterations",
+            "20",
+            "--ir-profile",
+            "fit/robot.toml",
+            "--out",
+            "map",
+        ],
+        tmp.path(),
+    );
+    let run = std::fs::read_to_string(tmp.path().join("map/run.json")).unwrap();
+    assert!(run.contains(hash) && run.contains("fit/robot.toml"), "{run}");
     // Bad inputs: one line naming the file and line or field.
     std::fs::write(tmp.path().join("bad.csv"), "target,radius_mm,gap_mm,bearing_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7\nwall,,-3,0,1,1,1,1,1,1,1,1\n").unwrap();
     let e = fails(
