@@ -621,7 +621,10 @@ fn calibrate_writes_a_profile_the_simulator_runs_with() {
         tmp.path(),
     );
     let run = std::fs::read_to_string(tmp.path().join("map/run.json")).unwrap();
-    assert!(run.contains(hash) && run.contains("fit/robot.toml"), "{run}");
+    assert!(
+        run.contains(hash) && run.contains("fit/robot.toml"),
+        "{run}"
+    );
     // Bad inputs: one line naming the file and line or field.
     std::fs::write(tmp.path().join("bad.csv"), "target,radius_mm,gap_mm,bearing_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7\nwall,,-3,0,1,1,1,1,1,1,1,1\n").unwrap();
     let e = fails(
