@@ -378,19 +378,24 @@ impl Dataset {
     /// name the set was made in), and every row's pose must lie in its free
     /// space; point and rotation ids must be below the manifest's counts.
     pub fn load(dir: &Path) -> Result<Dataset> {
+        if !dir.is_dir() {
+            return Err(Error::invalid(format!(
+                "{}: no such dataset folder (make one with `irmodel dataset --out {}`)",
+                dir.display(),
+                dir.display()
+            )));
+        }
         let manifest_path = dir.join(MANIFEST_FILE);
-        let manifest = Manifest::parse(&manifest_path, &io::read_string(&manifest_path)?)?;
-        let arena = Arena::load(&manifest.arena)
-            .map_err(|e| Error::format(&manifest_path, format!("`arena`: {e}")))?;
-        if arena.name != manifest.arena_name {
+        if !manifest_path.is_file() {
             return Err(Error::format(
-                &manifest_path,
+                dir,
                 format!(
-                    "`arena` `{}` is an arena named `{}`, but `arena_name` says the set was made in `{}`: the arena file was swapped or renamed",
-                    manifest.arena, arena.name, manifest.arena_name
+                    "no {MANIFEST_FILE}: a dataset folder holds {MANIFEST_FILE} and {POSES_FILE}"
                 ),
             ));
         }
+        let manifest = Manifest::parse(&manifest_path, &io::read_string(&manifest_path)?)?;
+        let arena = manifest_arena(&manifest, &manifest_path)?;
         let csv_path = dir.join(POSES_FILE);
         let text = io::read_string(&csv_path)?;
         let samples = parse_poses_with(&csv_path, &text, |s| check_sample(&manifest, &arena, s))?;
@@ -410,17 +415,7 @@ impl Dataset {
     /// The arena the set was made in, as its manifest names it; refused if
     /// the arena file now holds an arena of another name.
     pub fn arena(&self, dir: &Path) -> Result<Arena> {
-        let arena = Arena::load(&self.manifest.arena)?;
-        if arena.name != self.manifest.arena_name {
-            return Err(Error::format(
-                dir.join(MANIFEST_FILE),
-                format!(
-                    "the dataset was made in arena `{}`, but `{}` now holds arena `{}`",
-                    self.manifest.arena_name, self.manifest.arena, arena.name
-                ),
-            ));
-        }
-        Ok(arena)
+        manifest_arena(&self.manifest, &dir.join(MANIFEST_FILE))
     }
 
     /// SHA-256 of the `poses.csv` content (recorded with trained models).
@@ -457,6 +452,23 @@ impl Manifest {
         }
         Ok(m)
     }
+}
+
+/// The arena `manifest` (read from `path`) names; refused if it now holds
+/// an arena of another name than the set was made in.
+fn manifest_arena(manifest: &Manifest, path: &Path) -> Result<Arena> {
+    let arena =
+        Arena::load(&manifest.arena).map_err(|e| Error::format(path, format!("`arena`: {e}")))?;
+    if arena.name != manifest.arena_name {
+        return Err(Error::format(
+            path,
+            format!(
+                "`arena` `{}` now holds an arena named `{}`, but `arena_name` says the set was made in `{}`: the arena file was swapped or renamed",
+                manifest.arena, arena.name, manifest.arena_name
+            ),
+        ));
+    }
+    Ok(arena)
 }
 
 /// A row of a loaded set: ids below the manifest's counts, the robot's

@@ -50,7 +50,8 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let result = match Cli::parse().command {
+    let cli = Cli::parse();
+    let result = commands::setup().and_then(|()| match cli.command {
         Command::Sense(a) => sense::run(&a),
         Command::Dataset(a) => dataset::run(&a),
         Command::Calibrate(a) => calibrate::run(&a),
@@ -63,6 +64,6 @@ fn main() -> ExitCode {
         Command::Plan(a) => plan::run(&a),
         Command::Score(a) => score::run(&a),
         Command::Plot(p) => plot::run(&p),
-    };
+    });
     commands::exit(result)
 }

@@ -97,6 +97,13 @@ impl MapConfig {
         if self.iterations == 0 {
             return Err(Error::field("iterations", "must be at least 1"));
         }
+        // Every iteration updates at least one cell: a bound checked before
+        // the model (and so the local map's size) is known.
+        crate::limits::current().check(
+            crate::limits::Quantity::Updates,
+            "`iterations` (one cell update each at the least)",
+            self.iterations,
+        )?;
         Ok(())
     }
 

@@ -28,6 +28,8 @@ pub const MARKER: &str = ".irmodel-output";
 pub struct StagedDir {
     out: PathBuf,
     staging: PathBuf,
+    /// The outermost parent folder this run created (removed on failure).
+    created: Option<PathBuf>,
     done: bool,
 }
 
@@ -84,6 +86,11 @@ impl StagedDir {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
+        let created = parent
+            .ancestors()
+            .take_while(|a| !a.as_os_str().is_empty() && !a.exists())
+            .last()
+            .map(Path::to_path_buf);
         fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
         let stale_prefix = format!("{}.staging-", name.to_string_lossy());
         if let Ok(entries) = fs::read_dir(&parent) {
@@ -103,15 +110,17 @@ impl StagedDir {
         }
         let staging = sibling(out, &format!(".staging-{}", std::process::id()));
         fs::create_dir_all(&staging).map_err(|e| Error::io(&staging, e))?;
-        crate::io::write_string(
-            &staging.join(MARKER),
-            "written by irmodel; the next run with this --out replaces this whole folder\n",
-        )?;
-        Ok(StagedDir {
+        let staged = StagedDir {
             out: out.to_path_buf(),
             staging,
+            created,
             done: false,
-        })
+        };
+        crate::io::write_string(
+            &staged.staging.join(MARKER),
+            "written by irmodel; the next run with this --out replaces this whole folder\n",
+        )?;
+        Ok(staged)
     }
 
     /// The folder to write the outputs into.
@@ -168,6 +177,9 @@ impl Drop for StagedDir {
     fn drop(&mut self) {
         if !self.done {
             let _ = fs::remove_dir_all(&self.staging);
+            if let Some(dir) = &self.created {
+                let _ = fs::remove_dir_all(dir);
+            }
         }
     }
 }
@@ -284,6 +296,14 @@ mod tests {
         for bad in [".", "/", ""] {
             assert!(StagedDir::new(Path::new(bad)).is_err(), "{bad}");
         }
+        // A failed run under missing parent folders leaves none of them.
+        assert!(run(
+            &tmp.path().join("new/deeper/out"),
+            &[("a.txt", "1")],
+            Some(0)
+        )
+        .is_err());
+        assert!(!tmp.path().join("new").exists());
         // An empty folder may be used.
         let empty = tmp.path().join("empty");
         fs::create_dir_all(&empty).unwrap();

@@ -202,7 +202,14 @@ fn map_writes_every_file_round_trips_and_is_reproducible() {
     ] {
         assert!(dir.join(f).exists(), "{f} missing");
     }
-    for f in ["map.pgm", "map.yaml", "map.csv", "trajectory.csv"] {
+    for f in [
+        "map.pgm",
+        "map.yaml",
+        "map.csv",
+        "trajectory.csv",
+        "map.png",
+        "run.json",
+    ] {
         assert_eq!(
             std::fs::read(dir.join(f)).unwrap(),
             std::fs::read(tmp.path().join("b").join(f)).unwrap(),
@@ -232,10 +239,13 @@ fn map_writes_every_file_round_trips_and_is_reproducible() {
         "model_sha256",
         "seed",
         "settings",
-        "timing",
     ] {
         assert!(!run[key].is_null(), "run.json lacks {key}");
     }
+    assert!(run["timing"].is_null(), "timings belong in timing.json");
+    let timing: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(dir.join("timing.json")).unwrap()).unwrap();
+    assert!(timing["seconds"].as_f64().unwrap() >= 0.0);
     // plan and score read the map back.
     let route: serde_json::Value = serde_json::from_str(&ok(
         &[

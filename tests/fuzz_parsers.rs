@@ -310,7 +310,7 @@ fn model_metadata_and_weights() {
     };
     let outcome = model::train(d, &arena, &config, &irmodel::progress::Silent).unwrap();
     let dir = tmp().join("model");
-    model::training::save(&outcome, &dir).unwrap();
+    model::save(&outcome, &dir).unwrap();
     let metadata = std::fs::read(dir.join("metadata.json")).unwrap();
     let weights = std::fs::read(dir.join("model.bpk")).unwrap();
     assert!(InverseSensorModel::load(&dir).is_ok());

@@ -619,7 +619,7 @@ const CASES: &[Case] = &[
             "--out",
             "good-t2",
         ],
-        "`resolution_m`",
+        "`resolution`",
     ),
     case(
         "clamp in the wrong order",

@@ -5,6 +5,7 @@ use crate::dataset::{Dataset, DatasetConfig};
 use crate::error::Result;
 use crate::khepera::ir::IrSensors;
 use crate::khepera::profile::IrProfile;
+use crate::staged::StagedDir;
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
 
@@ -75,7 +76,9 @@ pub fn run(a: &DatasetArgs) -> Result<()> {
 fn import(a: &ImportArgs) -> Result<()> {
     let profile = a.ir_profile.as_deref().map(IrProfile::load).transpose()?;
     let d = crate::dataset_import::import(&a.readings, &a.arena, profile.as_ref())?;
-    d.save(&a.out)?;
+    let staged = StagedDir::new(&a.out)?;
+    d.save(staged.path())?;
+    staged.commit()?;
     eprintln!(
         "imported {} readings at {} points from {} into {}",
         d.samples.len(),
@@ -100,15 +103,18 @@ fn generate_command(a: &GenerateArgs) -> Result<()> {
         .map_err(|e| e.for_flags(&[("points", "--points"), ("rotations", "--rotations")]))
 }
 
-/// Generates the set of `config` (default IR profile), saves it to `out` and says so.
+/// Generates the set of `config` (default IR profile), saves it to `out`
+/// (staged: swapped in whole, see [`StagedDir`]) and says so.
 pub fn generate(config: &DatasetConfig, out: &Path) -> Result<Dataset> {
     generate_with(config, &IrSensors::default(), out)
 }
 
 /// [`generate`] with the given sensors.
 fn generate_with(config: &DatasetConfig, sensors: &IrSensors, out: &Path) -> Result<Dataset> {
+    let staged = StagedDir::new(out)?;
     let d = Dataset::generate(config, sensors)?;
-    d.save(out)?;
+    d.save(staged.path())?;
+    staged.commit()?;
     eprintln!(
         "wrote {} poses ({} points × {} rotations) to {}",
         d.samples.len(),

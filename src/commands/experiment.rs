@@ -9,6 +9,7 @@ use crate::experiment::table1::{run_table1, Table1Config};
 use crate::experiment::table2::{self, Table2Config};
 use crate::plot::map::{cells_to_world, plot_map, Overlay};
 use crate::plot::PALETTE;
+use crate::staged::StagedDir;
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
 
@@ -63,8 +64,8 @@ pub fn run(cmd: &ExperimentCommand) -> Result<()> {
 }
 
 fn write_timing(out: &Path, seconds: f64, seeds: usize) -> Result<()> {
-    crate::io::write_json(
-        &out.join("timing.json"),
+    super::write_timing(
+        out,
         &serde_json::json!({ "seconds_total": seconds, "seeds": seeds }),
     )
 }
@@ -74,9 +75,12 @@ fn table2(a: &RunArgs) -> Result<()> {
     let seeds = a.seed_list()?;
     let t0 = std::time::Instant::now();
     let profile_sha256 = config.map.profile()?.hash();
+    let arena = Arena::load(&config.arena)?;
+    config.map.grid_spec(&arena)?;
+    let staged = StagedDir::new(&a.out("table2"))?;
     let model = model_or_default(config.model.as_deref())?;
     let report = table2::run(&config, &model, &seeds, &Bar::new())?;
-    let out = &a.out("table2");
+    let out = staged.path();
     let csv = out.join("table2.csv");
     crate::io::write_atomic(&csv, &rows_csv(&csv, &report.rows)?)?;
     crate::io::write_json(&out.join("pairs.json"), &report.pairs)?;
@@ -84,7 +88,6 @@ fn table2(a: &RunArgs) -> Result<()> {
         .map_err(|e| Error::invalid(format!("cannot encode the config: {e}")))?;
     settings["ir_profile_sha256"] = profile_sha256.into();
     crate::io::write_json(&out.join("config.json"), &settings)?;
-    let arena = Arena::load(&config.arena)?;
     for m in &report.first_seed {
         let overlays = [
             Overlay {
@@ -117,7 +120,9 @@ fn table2(a: &RunArgs) -> Result<()> {
     crate::io::write_string(&out.join("table2.md"), &report.markdown)?;
     let secs = t0.elapsed().as_secs_f64();
     write_timing(out, secs, seeds.len())?;
-    eprintln!("wrote {} in {:.1} s", out.join("table2.md").display(), secs);
+    staged.commit()?;
+    let md = a.out("table2").join("table2.md");
+    eprintln!("wrote {} in {:.1} s", md.display(), secs);
     Ok(())
 }
 
@@ -125,8 +130,9 @@ fn table1(a: &RunArgs) -> Result<()> {
     let config = a.config(Table1Config::load)?;
     let seeds = a.seed_list()?;
     let start = std::time::Instant::now();
+    let staged = StagedDir::new(&a.out("table1"))?;
     let report = run_table1(&config, &seeds, &Bar::new())?;
-    let out = &a.out("table1");
+    let out = staged.path();
     crate::io::write_json(&out.join("pairs.json"), &report.pairs)?;
     if config.plots {
         let arena = Arena::load(&config.arena)?;
@@ -162,12 +168,14 @@ fn table1(a: &RunArgs) -> Result<()> {
     let csv = out.join("table1.csv");
     crate::io::write_atomic(&csv, &rows_csv(&csv, &report.rows)?)?;
     crate::io::write_string(&out.join("table1.md"), &report.markdown)?;
+    let secs = start.elapsed().as_secs_f64();
+    write_timing(out, secs, seeds.len())?;
+    staged.commit()?;
     print!("{}", report.markdown);
     eprintln!(
-        "table1: {} seed(s) in {:.1} s; wrote {}",
+        "table1: {} seed(s) in {secs:.1} s; wrote {}",
         seeds.len(),
-        start.elapsed().as_secs_f64(),
-        out.join("table1.md").display()
+        a.out("table1").join("table1.md").display()
     );
     Ok(())
 }

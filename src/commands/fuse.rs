@@ -23,6 +23,15 @@ pub struct FuseArgs {
 }
 
 pub fn run(a: &FuseArgs) -> Result<()> {
+    // `bayes:P0` and `--prior` both set the prior: two different values conflict.
+    if let (Some(p0), Ok(Rule::Bayes { prior })) = (a.prior, Rule::parse(&a.rule)) {
+        if a.rule.contains(':') && prior != p0 {
+            return Err(crate::Error::invalid(format!(
+                "--rule {} sets the prior to {prior} and --prior to {p0}: give the prior once",
+                a.rule
+            )));
+        }
+    }
     println!("{}", fuse_report(&a.rule, &a.inputs, a.prior, a.json)?);
     Ok(())
 }

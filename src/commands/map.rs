@@ -1,6 +1,6 @@
 //! `irmodel map`: explore, sense, predict, fuse (the paper's Fig. 17);
 //! writes `map.pgm`/`map.yaml` (ROS map_server), `map.csv`, `map.png`,
-//! `trajectory.csv` and `run.json`.
+//! `trajectory.csv`, `run.json` and `timing.json`.
 
 use super::{model_dir, model_or_default};
 use crate::arena::Arena;
@@ -11,6 +11,7 @@ use crate::khepera::Pose;
 use crate::mapping::{MapConfig, PoseSource};
 use crate::plot::map::Overlay;
 use crate::progress::Progress;
+use crate::staged::StagedDir;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -99,7 +100,10 @@ pub fn run(a: &MapArgs) -> Result<()> {
     let rule = Rule::parse(&a.fusion)?;
     let arena = Arena::load(&a.arena)?;
     let profile_sha256 = config.profile()?.hash();
+    arena.checked_grid_spec("resolution", config.resolution, config.margin_cells)?;
+    let staged = StagedDir::new(&a.out)?;
     let model = model_or_default(a.model.as_deref())?;
+    crate::mapping::check_survey_size(&config, model.spec().radius_m)?;
     let bar = super::Bar::new();
     bar.start(config.iterations as u64, &format!("map {}", rule.name()));
     let t0 = std::time::Instant::now();
@@ -109,7 +113,7 @@ pub fn run(a: &MapArgs) -> Result<()> {
     bar.finish();
     let ideal = arena.ideal_map(map.spec);
     let scores = crate::metrics::score_with_reference(&map, &ideal)?;
-    let out = &a.out;
+    let out = staged.path();
     crate::grid::save_map(&map, out, "map")?;
     crate::io::write_string(&out.join("map.csv"), &crate::grid::to_csv(&map))?;
     crate::io::write_string(&out.join("trajectory.csv"), &survey.trajectory_csv())?;
@@ -144,10 +148,6 @@ pub fn run(a: &MapArgs) -> Result<()> {
         "seed": config.seed,
         "settings": config,
         "ir_profile_sha256": profile_sha256,
-        "timing": {
-            "seconds": seconds,
-            "iterations_per_second": config.iterations as f64 / seconds.max(1e-12),
-        },
         "fused_cells": survey.fused_cells(),
         "collisions": survey.collisions,
         "mean_pose_error_m": survey.mean_pose_error_m,
@@ -157,9 +157,17 @@ pub fn run(a: &MapArgs) -> Result<()> {
         "uninformed": scores.uninformed,
     });
     crate::io::write_json(&out.join("run.json"), &run)?;
+    super::write_timing(
+        out,
+        &serde_json::json!({
+            "seconds": seconds,
+            "iterations_per_second": config.iterations as f64 / seconds.max(1e-12),
+        }),
+    )?;
+    staged.commit()?;
     eprintln!(
         "wrote {} (fitness {:.4}, augmented occupancy {:.1}; {:.2} s)",
-        out.display(),
+        a.out.display(),
         scores.map.fitness,
         scores.map.augmented_occupancy,
         seconds

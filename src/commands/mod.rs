@@ -140,6 +140,29 @@ pub fn wrote(path: &Path) {
     eprintln!("wrote {}", path.display());
 }
 
+/// Reads the process-wide settings from the environment before a command
+/// runs: the work-size limits (`IRMODEL_MAX_*`, see [`crate::limits`]) and
+/// the failure-injection hook `IRMODEL_FAIL_AFTER_WRITES` (see
+/// [`crate::io::fail_after_writes`]).
+pub fn setup() -> Result<()> {
+    crate::limits::install(crate::limits::Limits::from_env()?);
+    if let Ok(v) = std::env::var("IRMODEL_FAIL_AFTER_WRITES") {
+        let n = v.trim().parse::<u64>().map_err(|_| {
+            crate::Error::invalid(format!(
+                "IRMODEL_FAIL_AFTER_WRITES=`{v}`: expected a number of writes"
+            ))
+        })?;
+        crate::io::fail_after_writes(n);
+    }
+    Ok(())
+}
+
+/// Writes `timing.json` (wall-clock figures, kept apart so that every other
+/// output of a run is byte-identical across reruns).
+pub fn write_timing(dir: &Path, timing: &serde_json::Value) -> Result<()> {
+    crate::io::write_json(&dir.join("timing.json"), timing)
+}
+
 /// The process exit status of a command's result; an error is printed as
 /// one line on stderr.
 pub fn exit(result: Result<()>) -> std::process::ExitCode {

@@ -8,7 +8,7 @@ use crate::grid::{load_map, Grid, LoadedMap};
 use crate::metrics::{perimeter_distances, safety, SAFETY_GAMMA};
 use crate::planning::{astar, route_length_m, Connectivity};
 use clap::Args;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 #[derive(Args)]
 pub struct PlanArgs {
@@ -29,11 +29,17 @@ pub struct PlanArgs {
     pub arena: Option<String>,
 }
 
-/// The ideal map to measure safety against: the arena's, or, without an
-/// arena, the map's own cells above its occupied threshold.
-fn reference_ideal(map: &LoadedMap, arena: Option<&str>) -> Result<Grid<CellClass>> {
+/// The ideal map to measure safety against: the arena's (the map, read
+/// from `path`, must cover the arena: [`crate::coverage::check_covers`]),
+/// or, without an arena, the map's own cells above its occupied threshold.
+fn reference_ideal(map: &LoadedMap, path: &Path, arena: Option<&str>) -> Result<Grid<CellClass>> {
     match arena {
-        Some(a) => Ok(Arena::load(a)?.ideal_map(map.grid.spec)),
+        Some(a) => {
+            let arena = Arena::load(a)?;
+            crate::coverage::check_covers(&map.grid.spec, &arena)
+                .map_err(|e| Error::format(path, e.to_string()))?;
+            Ok(arena.ideal_map(map.grid.spec))
+        }
         None => {
             let occupied: Vec<bool> = map
                 .grid
@@ -48,6 +54,7 @@ fn reference_ideal(map: &LoadedMap, arena: Option<&str>) -> Result<Grid<CellClas
 
 pub fn run(a: &PlanArgs) -> Result<()> {
     let map = load_map(&a.map)?;
+    let ideal = reference_ideal(&map, &a.map, a.arena.as_deref())?;
     let spec = map.grid.spec;
     let locate = |label: &str, s: &str| -> Result<(usize, usize)> {
         let p = Vec2::parse(s)?;
@@ -65,7 +72,6 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     };
     let (start, goal) = (locate("start", &a.start)?, locate("goal", &a.goal)?);
     let route = astar(&map.grid, start, goal, a.connectivity)?;
-    let ideal = reference_ideal(&map, a.arena.as_deref())?;
     let dist = perimeter_distances(&ideal);
     let alpha = safety(&route.cells, &dist, SAFETY_GAMMA, spec.resolution);
     let cells: Vec<[usize; 2]> = route

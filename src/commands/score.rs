@@ -19,7 +19,10 @@ pub struct ScoreArgs {
 
 pub fn run(a: &ScoreArgs) -> Result<()> {
     let map = load_map(&a.map)?;
-    let ideal = Arena::load(&a.arena)?.ideal_map(map.grid.spec);
+    let arena = Arena::load(&a.arena)?;
+    crate::coverage::check_covers(&map.grid.spec, &arena)
+        .map_err(|e| crate::Error::format(&a.map, e.to_string()))?;
+    let ideal = arena.ideal_map(map.grid.spec);
     let report = crate::metrics::score_with_reference(&map.grid, &ideal)?;
     let json = serde_json::to_string_pretty(&report)
         .map_err(|e| Error::invalid(format!("cannot encode the scores: {e}")))?;

@@ -5,6 +5,7 @@
 use super::{dataset_or_default, wrote, Bar};
 use crate::error::Result;
 use crate::model::{TrainConfig, TrainOutcome, CURVE_PNG};
+use crate::staged::StagedDir;
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -71,13 +72,22 @@ pub fn train_and_save(
     let data = dataset_or_default(dataset)?;
     let dir = dataset.unwrap_or(Path::new(super::DEFAULT_DATASET_DIR));
     let arena = data.arena(dir)?;
+    let staged = StagedDir::new(out)?;
     let outcome = crate::model::train(&data, &arena, config, &Bar::new())?;
-    crate::model::save(&outcome, out)?;
+    crate::model::save(&outcome, staged.path())?;
     crate::plot::training::plot_training_curve(
         &outcome.curve,
         config.target_mse,
-        &out.join(CURVE_PNG),
+        &staged.path().join(CURVE_PNG),
     )?;
+    super::write_timing(
+        staged.path(),
+        &serde_json::json!({
+            "seconds": outcome.seconds,
+            "steps_per_second": outcome.steps_per_second,
+        }),
+    )?;
+    staged.commit()?;
     eprint!("{}", outcome.summary());
     wrote(out);
     Ok(outcome)

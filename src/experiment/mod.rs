@@ -148,6 +148,11 @@ impl PairsConfig {
         if self.count == 0 {
             return Err(Error::field("pairs.count", "must be at least 1"));
         }
+        crate::limits::current().check(
+            crate::limits::Quantity::Pairs,
+            "`pairs.count`",
+            self.count,
+        )?;
         crate::error::require_non_negative("pairs.clearance_m", self.clearance_m)?;
         if !(0.0..1.0).contains(&self.min_separation) {
             return Err(Error::field(

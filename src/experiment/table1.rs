@@ -196,10 +196,16 @@ impl Table1Config {
 
     /// Checks every setting; errors name the field (`sonar.max_range_m`, …).
     pub fn validate(&self) -> Result<()> {
-        crate::error::require_positive("resolution", self.resolution, " of metres")?;
+        crate::limits::check_resolution("resolution", self.resolution)?;
         if self.poses == 0 {
             return Err(Error::field("poses", "must be at least 1"));
         }
+        // Every reading updates at least one cell: a lower bound of the work.
+        crate::limits::current().check(
+            crate::limits::Quantity::Updates,
+            "`poses` × `sonar.sensors` readings",
+            crate::limits::Size::product(&[self.poses as u64, self.sonar.sensors as u64]),
+        )?;
         crate::error::require_non_negative("pose_clearance_m", self.pose_clearance_m)?;
         self.sonar.validate().map_err(|e| e.within("sonar"))?;
         self.model.validate().map_err(|e| e.within("model"))?;
@@ -358,7 +364,7 @@ pub fn run_table1(
         return Err(Error::field("seeds", "must be at least 1"));
     }
     let arena = Arena::load(&config.arena)?;
-    let spec = arena.grid_spec(config.resolution, config.margin_cells);
+    let spec = arena.checked_grid_spec("resolution", config.resolution, config.margin_cells)?;
     let ideal = arena.ideal_map(spec);
     let pairs = config.pairs.pairs(&arena, spec, stream::TABLE1_PAIRS)?;
     let dist = perimeter_distances(&ideal);

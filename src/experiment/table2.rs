@@ -118,7 +118,7 @@ pub fn run<M: InverseModel>(
         return Err(Error::field("seeds", "must be at least 1"));
     }
     let arena = Arena::load(&config.arena)?;
-    let spec = arena.grid_spec(config.map.resolution, config.map.margin_cells);
+    let spec = config.map.grid_spec(&arena)?;
     let pairs = config.pairs.pairs(&arena, spec, stream::TABLE2_PAIRS)?;
     let ideal = arena.ideal_map(spec);
     let dist = perimeter_distances(&ideal);

@@ -97,12 +97,21 @@ pub fn parse_pose(s: &str) -> crate::Result<Pose> {
         .iter()
         .map(|p| p.parse::<f64>().ok().filter(|v| v.is_finite()))
         .collect();
-    match nums.as_deref() {
-        Some([x, y, t]) => Ok(Pose::new(*x, *y, t.to_radians())),
-        _ => Err(crate::Error::invalid(format!(
-            "pose `{s}`: expected X,Y,THETA_DEG (three finite numbers)"
-        ))),
-    }
+    let [x, y, t] = nums
+        .as_deref()
+        .and_then(|n| <[f64; 3]>::try_from(n).ok())
+        .ok_or_else(|| {
+            crate::Error::invalid(format!(
+                "pose `{s}`: expected X,Y,THETA_DEG (three finite numbers)"
+            ))
+        })?;
+    let checked = || -> crate::Result<Pose> {
+        let x = crate::limits::check_coordinate("x", x)?;
+        let y = crate::limits::check_coordinate("y", y)?;
+        let t = crate::limits::check_heading_deg("theta", t)?;
+        Ok(Pose::new(x, y, t.to_radians()))
+    };
+    checked().map_err(|e| crate::Error::invalid(format!("pose `{s}`: {e}")))
 }
 
 /// Reads poses from a CSV with columns x,y,theta_deg (optional header).
@@ -117,10 +126,10 @@ pub fn read_pose_file(path: &std::path::Path) -> crate::Result<Vec<Pose>> {
         match parse_pose(line) {
             Ok(p) => poses.push(p),
             Err(_) if i == 0 && line.chars().any(|c| c.is_ascii_alphabetic()) => {} // header
-            Err(_) => {
+            Err(e) => {
                 return Err(crate::Error::format(
                     path,
-                    format!("line {}: expected x,y,theta_deg, got `{line}`", i + 1),
+                    format!("line {}: {e} (columns x,y,theta_deg)", i + 1),
                 ));
             }
         }

@@ -8,7 +8,8 @@
 //!
 //! A model folder holds `model.bpk` (burn's burnpack file), `metadata.json`
 //! ([`ModelMetadata`]) and `curve.csv` (step,block_mse); the `train`
-//! command adds `curve.png`.
+//! command adds `curve.png` and `timing.json` (wall-clock time, kept out of
+//! the metadata so that a retrained model's folder is byte-identical).
 
 pub mod inference;
 pub mod local;
@@ -98,8 +99,6 @@ pub struct ModelMetadata {
     #[serde(flatten)]
     pub training: TrainConfig,
     pub steps: usize,
-    pub seconds: f64,
-    pub steps_per_second: f64,
     pub final_block_mse: f64,
     pub reached_target: bool,
     /// Validation MSE (= Brier score), None when nothing was held out.
@@ -121,8 +120,6 @@ impl ModelMetadata {
             model_sha256,
             training: o.config.clone(),
             steps: o.steps,
-            seconds: o.seconds,
-            steps_per_second: o.steps_per_second,
             final_block_mse: o.final_block_mse,
             reached_target: o.reached_target,
             validation_mse: o.validation.as_ref().map(|v| v.mse),
