@@ -105,6 +105,12 @@ where
     use serde_json::Value;
     let text = read_string(path)?;
     let table: toml::Table = parse_toml(path, &text)?;
+    if let Some(key) = non_finite_key(&table, "") {
+        return Err(Error::format(
+            path,
+            format!("{}`{key}` must be a finite number", line_of_key(&text, &key)),
+        ));
+    }
     let mut user = serde_json::to_value(table)
         .map_err(|e| Error::format(path, format!("cannot read the config: {e}")))?;
     if let Value::Object(map) = &mut user {
@@ -159,6 +165,27 @@ where
             path,
             format!("{}`{key}`: {}", line_of_key(&text, &key), e.inner()),
         )
+    })
+}
+
+/// The dotted key of the first NaN or infinite float in `table` (JSON, which
+/// configs pass through, has neither: it would read as a missing value).
+fn non_finite_key(table: &toml::Table, at: &str) -> Option<String> {
+    fn walk(v: &toml::Value, key: String) -> Option<String> {
+        match v {
+            toml::Value::Float(f) if !f.is_finite() => Some(key),
+            toml::Value::Table(t) => non_finite_key(t, &key),
+            toml::Value::Array(items) => items.iter().find_map(|i| walk(i, key.clone())),
+            _ => None,
+        }
+    }
+    table.iter().find_map(|(k, v)| {
+        let key = if at.is_empty() {
+            k.clone()
+        } else {
+            format!("{at}.{k}")
+        };
+        walk(v, key)
     })
 }
 

@@ -97,6 +97,7 @@ impl MapConfig {
         if self.iterations == 0 {
             return Err(Error::field("iterations", "must be at least 1"));
         }
+        self.explore.validate().map_err(|e| e.within("explore"))?;
         // Every iteration updates at least one cell: a bound checked before
         // the model (and so the local map's size) is known.
         crate::limits::current().check(

@@ -8,6 +8,7 @@ use crate::experiment::report::rows_csv;
 use crate::experiment::table1::{run_table1, Table1Config};
 use crate::experiment::table2::{self, Table2Config};
 use crate::plot::map::{cells_to_world, plot_map, Overlay};
+use crate::limits::{self, Quantity, Size};
 use crate::plot::PALETTE;
 use crate::staged::StagedDir;
 use clap::{Args, Subcommand};
@@ -35,10 +36,12 @@ pub struct RunArgs {
 }
 
 impl RunArgs {
-    fn seed_list(&self) -> Result<Vec<u64>> {
+    /// Seeds 1..=N, after `check_work(N)` has bounded the work of N seeds.
+    fn seed_list(&self, check_work: impl Fn(u64) -> Result<()>) -> Result<Vec<u64>> {
         if self.seeds == 0 {
             return Err(Error::invalid("--seeds must be at least 1"));
         }
+        check_work(self.seeds as u64)?;
         Ok((1..=self.seeds as u64).collect())
     }
 
@@ -72,7 +75,12 @@ fn write_timing(out: &Path, seconds: f64, seeds: usize) -> Result<()> {
 
 fn table2(a: &RunArgs) -> Result<()> {
     let config = a.config(Table2Config::load)?;
-    let seeds = a.seed_list()?;
+    let seeds = a.seed_list(|n| {
+        // Every iteration of every seed updates at least one cell.
+        let work = Size::product(&[n, config.map.iterations as u64]);
+        let what = format!("--seeds {n} × `iterations` {}", config.map.iterations);
+        limits::current().check(Quantity::Updates, &what, work).map(|_| ())
+    })?;
     let t0 = std::time::Instant::now();
     let profile_sha256 = config.map.profile()?.hash();
     let arena = Arena::load(&config.arena)?;
@@ -128,7 +136,7 @@ fn table2(a: &RunArgs) -> Result<()> {
 
 fn table1(a: &RunArgs) -> Result<()> {
     let config = a.config(Table1Config::load)?;
-    let seeds = a.seed_list()?;
+    let seeds = a.seed_list(|n| config.check_work(n))?;
     let start = std::time::Instant::now();
     let staged = StagedDir::new(&a.out("table1"))?;
     let report = run_table1(&config, &seeds, &Bar::new())?;

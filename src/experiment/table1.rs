@@ -194,18 +194,35 @@ impl Table1Config {
         Ok(config)
     }
 
+    /// Checks the work of `seeds` seeds before any is done: every ray of
+    /// every reading (`poses` × `sonar.sensors` × `sonar.rays_per_beam` per
+    /// seed) updates at least one cell, so their number is within the
+    /// update limit ([`crate::limits`]).
+    pub fn check_work(&self, seeds: u64) -> Result<()> {
+        let s = &self.sonar;
+        crate::limits::current().check(
+            crate::limits::Quantity::Updates,
+            &format!(
+                "{seeds} seed(s) × `poses` {} × `sonar.sensors` {} × `sonar.rays_per_beam` {}",
+                self.poses, s.sensors, s.rays_per_beam
+            ),
+            crate::limits::Size::product(&[
+                seeds,
+                self.poses as u64,
+                s.sensors as u64,
+                s.rays_per_beam as u64,
+            ]),
+        )?;
+        Ok(())
+    }
+
     /// Checks every setting; errors name the field (`sonar.max_range_m`, …).
     pub fn validate(&self) -> Result<()> {
         crate::limits::check_resolution("resolution", self.resolution)?;
         if self.poses == 0 {
             return Err(Error::field("poses", "must be at least 1"));
         }
-        // Every reading updates at least one cell: a lower bound of the work.
-        crate::limits::current().check(
-            crate::limits::Quantity::Updates,
-            "`poses` × `sonar.sensors` readings",
-            crate::limits::Size::product(&[self.poses as u64, self.sonar.sensors as u64]),
-        )?;
+        self.check_work(1)?;
         crate::error::require_non_negative("pose_clearance_m", self.pose_clearance_m)?;
         self.sonar.validate().map_err(|e| e.within("sonar"))?;
         self.model.validate().map_err(|e| e.within("model"))?;

@@ -54,6 +54,33 @@ impl Default for ExploreConfig {
     }
 }
 
+impl ExploreConfig {
+    /// Checks the ranges that keep the simulation meaningful and its work
+    /// bounded (the drive takes sub-steps of 2 mm, so speed × period sets
+    /// the work of one iteration); errors name the field.
+    pub fn validate(&self) -> crate::Result<()> {
+        let within = |field: &str, v: f64, lo: f64, hi: f64, open_lo: bool| {
+            let above = if open_lo { v > lo } else { v >= lo };
+            if v.is_finite() && above && v <= hi {
+                Ok(())
+            } else {
+                let bracket = if open_lo { "(" } else { "[" };
+                Err(Error::field(
+                    field,
+                    format!("must be in {bracket}{lo}, {hi}], got {v:?}"),
+                ))
+            }
+        };
+        within("sensing_period", self.sensing_period, 0.0, 10.0, true)?;
+        within("slip_scale", self.slip_scale, 0.0, 100.0, false)?;
+        let b = &self.braitenberg;
+        // The Khepera I's top speed is about 1 m/s.
+        within("braitenberg.cruise_speed", b.cruise_speed, 0.0, 1.0, true)?;
+        within("braitenberg.wander", b.wander, 0.0, 10.0, false)?;
+        within("braitenberg.wander_memory", b.wander_memory, 0.0, 1.0, false)
+    }
+}
+
 /// What one sensing iteration yields.
 #[derive(Clone, Copy, Debug)]
 pub struct SenseStep {
