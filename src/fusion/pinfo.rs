@@ -12,7 +12,20 @@
 //! | `j4`      | P^−2            | (1−P)^−2 − P^−2                        | safeguarded Halley |
 //! | `j5`      | 1/(e^P − 1)     | 1/(e^(1−P) − 1) − 1/(e^P − 1)          | eq. (17), erratum  |
 //! | `j6`      | ln((1+P²)/P)    | ln[P(1+(1−P)²) / ((1−P)(1+P²))]        | cubic eq. (18)     |
-//! | `pow:Q`   | P^−Q            | (1−P)^−Q − P^−Q                        | safeguarded Halley |
+//! | `pow:Q`   | (P^−Q − 1)/Q    | ((1−P)^−Q − P^−Q)/Q                    | Halley / log-odds Newton |
+//! | `tbayes:W`| —               | W·logit P (tempered Bayes, not a PINFO) | sigmoid            |
+//!
+//! `pow:Q` is written in the Box–Cox form `J(P) = (P^−Q − 1)/Q`: the same
+//! fusion as `P^−Q` (its measures are those of `P^−Q` divided by Q, and the
+//! constant −1/Q cancels in eq. 12), but continuous in Q, with Bayes (J1) as
+//! the limit Q → 0. Both the measure and its inverse are computed without
+//! cancellation for small Q, so `pow:1e-300` fuses like Bayes.
+//!
+//! `tbayes:W` is the usual remedy for correlated readings: every reading's
+//! log-odds is discounted by W ∈ (0, 1] before it is added. It is not a
+//! pseudo-information rule (one reading P alone reads back as
+//! `sigmoid(W·logit P)`, not P), but it is the baseline family the P^−q
+//! rules have to beat.
 
 use serde::{Deserialize, Serialize};
 
@@ -20,11 +33,14 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, thiserror::Error)]
 pub enum FusionError {
     /// The rule name is not one of the known rules.
-    #[error("unknown fusion rule `{0}`; valid rules: bayes, bayes:P0 (0<P0<1), j1, j2, j3, j4, j5, j6, pow:Q (Q>0)")]
+    #[error("unknown fusion rule `{0}`; valid rules: bayes, bayes:P0 (0<P0<1), j1, j2, j3, j4, j5, j6, pow:Q (0<Q<=50), tbayes:W (0<W<=1)")]
     UnknownRule(String),
-    /// `pow:Q` with a Q that is not a finite positive number.
-    #[error("invalid exponent in `{0}`: pow:Q needs a finite Q > 0")]
+    /// `pow:Q` with a Q that is not a number in (0, [`POW_Q_MAX`]].
+    #[error("invalid exponent in `{0}`: pow:Q needs 0 < Q <= 50")]
     InvalidExponent(String),
+    /// `tbayes:W` with a W that is not a number in (0, 1].
+    #[error("invalid weight in `{0}`: tbayes:W needs 0 < W <= 1")]
+    InvalidWeight(String),
     /// A prior outside (0, 1).
     #[error("prior {0} is not a probability strictly between 0 and 1")]
     InvalidPrior(f64),
@@ -74,8 +90,11 @@ pub enum Rule {
     J5,
     /// J(P) = ln((1 + P²)/P).
     J6,
-    /// J(P) = P^−q for any q > 0 (the paper's remark on J3/J4).
+    /// J(P) = (P^−q − 1)/q for q > 0: the fusion of P^−q (the paper's
+    /// remark on J3/J4), in a form that tends to Bayes as q → 0.
     Pow(f64),
+    /// Tempered Bayes: each reading adds `w·logit P`, w ∈ (0, 1]; w = 1 is Bayes.
+    TBayes(f64),
 }
 
 impl TryFrom<String> for Rule {
@@ -104,6 +123,12 @@ impl From<FusionError> for crate::error::Error {
     }
 }
 
+/// Largest Q that `pow:Q` accepts. Beyond it, the measure of a reading at the
+/// sensor bound ([`crate::fusion::READING_EPSILON`]) is so large that about
+/// 10^6 of them overflow an f64, and the rule is a hard vote of the most
+/// confident reading anyway.
+pub const POW_Q_MAX: f64 = 50.0;
+
 /// The four rules of the paper's Khepera maps (Table 2): Bayes, J2, J5, J6.
 pub const DEFAULT_RULES: [Rule; 4] = [Rule::Bayes { prior: 0.5 }, Rule::J2, Rule::J5, Rule::J6];
 
@@ -121,7 +146,7 @@ pub const ALL_RULES: [Rule; 6] = [
 const TWO_SQRT_E: f64 = 3.297_442_541_400_256_3;
 
 impl Rule {
-    /// Parses `bayes`, `bayes:P0`, `j1`..`j6`, `pow:Q` (case-insensitive).
+    /// Parses `bayes`, `bayes:P0`, `j1`..`j6`, `pow:Q`, `tbayes:W` (case-insensitive).
     pub fn parse(s: &str) -> Result<Rule, FusionError> {
         let lower = s.trim().to_ascii_lowercase();
         let rule = match lower.as_str() {
@@ -134,8 +159,13 @@ impl Rule {
             _ => {
                 if let Some(q) = lower.strip_prefix("pow:") {
                     match q.trim().parse::<f64>() {
-                        Ok(q) if q.is_finite() && q > 0.0 => Rule::Pow(q),
+                        Ok(q) if q > 0.0 && q <= POW_Q_MAX => Rule::Pow(q),
                         _ => return Err(FusionError::InvalidExponent(s.to_string())),
+                    }
+                } else if let Some(w) = lower.strip_prefix("tbayes:") {
+                    match w.trim().parse::<f64>() {
+                        Ok(w) if w > 0.0 && w <= 1.0 => Rule::TBayes(w),
+                        _ => return Err(FusionError::InvalidWeight(s.to_string())),
                     }
                 } else if let Some(p0) = lower.strip_prefix("bayes:") {
                     let p0 = p0
@@ -162,6 +192,7 @@ impl Rule {
             Rule::J5 => "j5".to_string(),
             Rule::J6 => "j6".to_string(),
             Rule::Pow(q) => format!("pow:{q}"),
+            Rule::TBayes(w) => format!("tbayes:{w}"),
         }
     }
 
@@ -195,13 +226,25 @@ impl Rule {
             Rule::J5 => TWO_SQRT_E * (p - 0.5).sinh() / (p.exp_m1() * (1.0 - p).exp_m1()),
             // logit P + ln(1+(1−P)²) − ln(1+P²), the last two merged: (1−P)² − P² = 1 − 2P
             Rule::J6 => logit(p) + ((1.0 - 2.0 * p) / (1.0 + p * p)).ln_1p(),
-            Rule::Pow(q) => pow_measure(q, p),
+            Rule::Pow(q) => box_cox_measure(q, p),
+            Rule::TBayes(w) => w * logit(p),
+        }
+    }
+
+    /// The summed measure at which a cell reads `p`: the x with
+    /// `inverse(x) = p`. Equal to [`Rule::measure`] for every PINFO rule;
+    /// `logit p` for tempered Bayes, whose single reading is discounted.
+    pub fn sum_for(&self, p: f64) -> f64 {
+        match *self {
+            Rule::TBayes(_) => logit(p),
+            _ => self.measure(p),
         }
     }
 
     /// P from a summed measure: the root of `PINFO(P) = x` (eq. 11/15).
-    /// Closed forms for J1 (sigmoid), J2 (eq. 16), J5 (eq. 17), J6 (cubic 18);
-    /// safeguarded Halley/Newton for J3/J4/Pow. ±inf map to 1/0, NaN to NaN.
+    /// Closed forms for J1 and tempered Bayes (sigmoid), J2 (eq. 16), J5
+    /// (eq. 17), J6 (cubic 18); safeguarded Halley for J3/J4 and `pow:Q` with
+    /// Q ≥ 1, safeguarded Newton in log-odds for Q < 1. ±inf map to 1/0, NaN to NaN.
     pub fn inverse(&self, x: f64) -> f64 {
         if x.is_nan() {
             return f64::NAN;
@@ -214,8 +257,10 @@ impl Rule {
             Rule::J4 => odd_inverse(x, |t| pow_lower(2.0, t)),
             Rule::J5 => odd_inverse(x, j5_lower),
             Rule::J6 => odd_inverse(x, j6_lower),
-            Rule::Pow(q) if q.exp2().is_finite() => odd_inverse(x, |t| pow_lower(q, t)),
+            Rule::Pow(q) if q < 1.0 => odd_inverse(x, |t| box_cox_lower(q, t)),
+            Rule::Pow(q) if q.exp2().is_finite() => odd_inverse(x, |t| pow_lower(q, q * t)),
             Rule::Pow(_) => self.inverse_numeric(x),
+            Rule::TBayes(_) => sigmoid(x),
         }
     }
 
@@ -306,7 +351,24 @@ pub fn sigmoid(t: f64) -> f64 {
 
 /// `(1−P)^−q − P^−q` written as `P^−q·expm1(q·logit P)`: accurate near 1/2.
 fn pow_measure(q: f64, p: f64) -> f64 {
-    (q * logit(p)).exp_m1() * p.powf(-q)
+    q * box_cox_measure(q, p)
+}
+
+/// `((1−P)^−q − P^−q)/q = P^−q·expm1(q·logit P)/q`: accurate near 1/2 and
+/// for any small q (→ logit P as q → 0).
+fn box_cox_measure(q: f64, p: f64) -> f64 {
+    expm1_over(q, logit(p)) * p.powf(-q)
+}
+
+/// `expm1(q·x)/q`, by its series when |q·x| is tiny (so that q·x may even
+/// underflow): `x·(1 + y/2 + y²/6)`, y = q·x, error below y³/24 < 1e−16.
+fn expm1_over(q: f64, x: f64) -> f64 {
+    let y = q * x;
+    if y.abs() < 1e-5 {
+        x * (1.0 + 0.5 * y * (1.0 + y / 3.0))
+    } else {
+        y.exp_m1() / q
+    }
 }
 
 /// Inverse of an odd-about-1/2 measure from its lower branch `t ↦ P ≤ 1/2`
@@ -395,6 +457,55 @@ fn pow_lower(q: f64, t: f64) -> f64 {
         }
     }
     s.powf(-1.0 / q).min(0.5)
+}
+
+/// `pow:Q` for Q < 1, lower branch: `u = P ≤ 1/2` solves
+/// `(u^−q − (1−u)^−q)/q = t`. In the log-odds `ℓ = ln((1−u)/u) ≥ 0` this is
+/// `G(ℓ) = e^(q·softplus ℓ) · (1 − e^(−qℓ))/q = t` (`u^−q = e^(q·softplus ℓ)`),
+/// which tends to `ℓ = t` (Bayes) as q → 0 with no cancellation: the form
+/// in `s = u^−q` that [`pow_lower`] uses rounds s to 1 when q is tiny.
+/// G is increasing and `G(ℓ) ≥ ℓ`, so the root lies in [0, t]; Newton on
+/// `ln G(ℓ) − ln t` (`d ln G/dℓ = q·σ(ℓ) + q/expm1(qℓ)`) inside that
+/// bracket, bisecting whenever a step leaves it, ends at ~1 ulp of ℓ.
+fn box_cox_lower(q: f64, t: f64) -> f64 {
+    // Beyond ℓ = 746, u = 1/(1 + e^ℓ) is below the smallest f64.
+    const L_MAX: f64 = 746.0;
+    if t == f64::INFINITY {
+        return 0.0;
+    }
+    let ln_t = t.ln();
+    let softplus = |l: f64| l + (-l).exp().ln_1p();
+    let h = |l: f64| q * softplus(l) + (-expm1_over(q, -l)).ln() - ln_t;
+    let (mut lo, mut hi) = (0.0, t.min(L_MAX));
+    if h(hi) < 0.0 {
+        return 0.0;
+    }
+    // Start: G ≈ 2^q·ℓ near 0 (softplus 0 = ln 2).
+    let mut l = (t / q.exp2()).min(hi);
+    for _ in 0..200 {
+        let f = h(l);
+        if f == 0.0 {
+            break;
+        }
+        if f < 0.0 {
+            lo = l;
+        } else {
+            hi = l;
+        }
+        let df = q * sigmoid(l) + 1.0 / expm1_over(q, l);
+        let newton = l - f / df;
+        let next = if newton > lo && newton < hi {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        let done = (next - l).abs() <= 2.0 * f64::EPSILON * l || hi - lo <= f64::EPSILON * hi;
+        l = next;
+        if done {
+            break;
+        }
+    }
+    sigmoid(-l).min(0.5)
 }
 
 #[cfg(test)]
@@ -521,7 +632,8 @@ mod tests {
                 (Rule::J4, (1.0 - p).powi(-2) - p.powi(-2)),
                 (Rule::J5, j5(1.0 - p) - j5(p)),
                 (Rule::J6, j6(1.0 - p) - j6(p)),
-                (Rule::Pow(0.5), (1.0 - p).powf(-0.5) - p.powf(-0.5)),
+                // Box–Cox form: the measure of P^−q divided by q
+                (Rule::Pow(0.5), ((1.0 - p).powf(-0.5) - p.powf(-0.5)) / 0.5),
             ];
             for (rule, want) in cases {
                 let got = rule.measure(p);
@@ -571,6 +683,88 @@ mod tests {
     }
 
     #[test]
+    fn pow_tends_to_bayes_as_q_goes_to_zero() {
+        let bayes = Rule::Bayes { prior: 0.5 };
+        // the report's case: pow:1e-17 used to give 0.5 instead of 0.6
+        let p = Rule::parse("pow:1e-17").unwrap().fuse(&[0.5, 0.6]).unwrap();
+        assert!((p - 0.6).abs() < 1e-15, "{p}");
+        let cases: [&[f64]; 4] = [&[0.6, 0.7], &[0.8, 0.3, 0.45], &[0.01, 0.02], &[0.999, 0.6]];
+        for ps in cases {
+            let want = bayes.fuse(ps).unwrap();
+            let mut last = f64::INFINITY;
+            for k in [1, 2, 4, 8, 17, 50, 100, 200, 300] {
+                let q = 10f64.powi(-k);
+                let got = Rule::Pow(q).fuse(ps).unwrap();
+                let err = (got - want).abs();
+                // the gap shrinks like q (first-order) down to rounding
+                assert!(err <= 2.0 * q + 1e-15, "q {q} {ps:?}: {got} vs {want}");
+                assert!(err <= last + 1e-15, "not shrinking at q {q}");
+                last = err;
+                // PINFO_q = logit + O(q·logit²)
+                let (m, l) = (Rule::Pow(q).measure(ps[0]), logit(ps[0]));
+                assert!(
+                    (m - l).abs() <= 2.0 * q * (1.0 + l * l) + 1e-15,
+                    "measure at q {q}"
+                );
+            }
+            assert!(last <= 1e-15, "{ps:?}: {last}");
+        }
+    }
+
+    #[test]
+    fn small_q_inverse_agrees_with_bisection() {
+        for q in [1e-300, 1e-12, 1e-4, 0.05, 0.2, 0.5, 0.9, 0.999] {
+            let r = Rule::Pow(q);
+            for x in [
+                -1e6, -700.0, -50.0, -3.0, -0.2, -1e-9, 1e-300, 0.4, 8.0, 300.0,
+            ] {
+                let (a, b) = (r.inverse(x), r.inverse_numeric(x));
+                let tol = 1e-12 * a.max(b) + 1e-300;
+                assert!((a - b).abs() <= tol, "q {q} x {x}: {a} vs {b}");
+            }
+        }
+        // Q = 1 from both sides: no jump between the two solvers
+        for x in [-40.0, -2.0, 0.5, 9.0] {
+            let (a, b) = (Rule::Pow(1.0 - 1e-12).inverse(x), Rule::J2.inverse(x));
+            assert!((a - b).abs() < 1e-11, "{x}: {a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn tempered_bayes_discounts_log_odds() {
+        let r = Rule::parse("tbayes:0.5").unwrap();
+        assert_eq!(r, Rule::TBayes(0.5));
+        assert_eq!(r.name(), "tbayes:0.5");
+        assert_eq!(Rule::parse(&r.name()).unwrap(), r);
+        // two readings of 0.8: sigmoid(0.5 · 2 · logit 0.8) = 0.8
+        assert!((r.fuse(&[0.8, 0.8]).unwrap() - 0.8).abs() < 1e-15);
+        // one reading of 0.9 alone: sigmoid(0.5 · ln 9) = 3/4
+        assert!((r.fuse(&[0.9]).unwrap() - 0.75).abs() < 1e-15);
+        let bayes = Rule::Bayes { prior: 0.5 };
+        let ps = [0.7, 0.2, 0.95];
+        assert_eq!(
+            Rule::TBayes(1.0).fuse(&ps).unwrap(),
+            bayes.fuse(&ps).unwrap()
+        );
+        // the clamp bounds of a grid are read back as the same P
+        assert!((r.inverse(r.sum_for(0.999)) - 0.999).abs() < 1e-15);
+        assert_eq!(r.sum_for(0.3), logit(0.3));
+        assert!(r.with_prior(0.3).is_err() && r.with_prior(0.5).is_ok());
+        let json = serde_json::to_string(&r).unwrap();
+        assert_eq!(serde_json::from_str::<Rule>(&json).unwrap(), r);
+        for bad in [
+            "tbayes:0",
+            "tbayes:1.5",
+            "tbayes:-1",
+            "tbayes:nan",
+            "tbayes:",
+        ] {
+            let e = Rule::parse(bad).unwrap_err();
+            assert!(matches!(e, FusionError::InvalidWeight(_)), "{bad}: {e}");
+        }
+    }
+
+    #[test]
     fn parse_and_name() {
         for s in [
             "bayes",
@@ -582,6 +776,9 @@ mod tests {
             "J6",
             "pow:1.5",
             "POW:0.25",
+            "pow:1e-300",
+            "pow:50",
+            "tbayes:0.1",
             "Bayes:0.2",
         ] {
             let r = Rule::parse(s).unwrap();
@@ -592,14 +789,17 @@ mod tests {
         assert_eq!(Rule::parse("j4").unwrap().name(), "j4");
         assert_eq!(Rule::Pow(1.5).name(), "pow:1.5");
         for bad in [
-            "j7", "", "gauss", "pow:0", "pow:-1", "pow:inf", "pow:nan", "pow:", "bayes:1",
-            "bayes:x",
+            "j7", "", "gauss", "pow:0", "pow:-1", "pow:inf", "pow:nan", "pow:", "pow:50.5",
+            "bayes:1", "bayes:x",
         ] {
             let err = Rule::parse(bad).unwrap_err().to_string();
             assert!(!err.contains('\n'), "{err}");
         }
         let err = Rule::parse("j7").unwrap_err().to_string();
-        assert!(err.contains("j2") && err.contains("pow:Q"), "{err}");
+        assert!(
+            err.contains("j2") && err.contains("pow:Q") && err.contains("tbayes:W"),
+            "{err}"
+        );
     }
 
     #[test]
