@@ -108,7 +108,10 @@ where
     if let Some(key) = non_finite_key(&table, "") {
         return Err(Error::format(
             path,
-            format!("{}`{key}` must be a finite number", line_of_key(&text, &key)),
+            format!(
+                "{}`{key}` must be a finite number",
+                line_of_key(&text, &key)
+            ),
         ));
     }
     let mut user = serde_json::to_value(table)

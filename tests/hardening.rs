@@ -131,6 +131,15 @@ fn fixture() -> &'static Path {
         w("t1-margin.toml", b"margin_cells = 100000\n");
         w("t1-res.toml", b"resolution_m = 0.0001\n");
         w("t1-res0.toml", b"resolution_m = 0.0\n");
+        // Real-robot inputs (issue 12): sweeps, recorded readings, IR profiles.
+        let sweep_header = "target,radius_mm,gap_mm,bearing_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7\n";
+        w("sweep-reading.csv", format!("{sweep_header}wall,,9,0,2,2000,1023,1023,1023,0,4,4\n").as_bytes());
+        w("sweep-radius.csv", format!("{sweep_header}cylinder,,9,0,2,20,1023,1023,1023,0,4,4\n").as_bytes());
+        let readings_header = "x,y,theta_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7\n";
+        w("readings-short.csv", format!("{readings_header}0.1,0.1,0,1,2,3,4,5,6,7\n").as_bytes());
+        w("readings-inside.csv", format!("{readings_header}0.22,0.3,0,1,2,3,4,5,6,7,8\n").as_bytes());
+        w("readings-good.csv", format!("{readings_header}0.1,0.1,0,1,2,3,4,5,6,7,8\n0.15,0.1,0,1,2,3,4,5,6,7,8\n").as_bytes());
+        w("profile-unknown.toml", b"gain = 2.0\n");
         // A pose file of the poses.
         w("p.csv", b"x,y,theta_deg\n0.1,0.1,0\n");
         // Datasets: rows outside the walls / inside the L; a swapped arena;
@@ -572,6 +581,85 @@ const CASES: &[Case] = &[
         env: FAIL_3,
         expect: "injected",
     },
+    Case {
+        class: "failing dataset import over a good dataset",
+        args: &[
+            "dataset",
+            "import",
+            "--readings",
+            "readings-good.csv",
+            "--arena",
+            "l-obstacle",
+            "--out",
+            "ds",
+        ],
+        env: FAIL_1,
+        expect: "injected",
+    },
+    // --- Real-robot inputs (issue 12): refused with their line, nothing written.
+    case(
+        "sweep reading outside 0..=1023 (calibrate)",
+        &[
+            "calibrate",
+            "--sweeps",
+            "sweep-reading.csv",
+            "--out",
+            "p.toml",
+        ],
+        "line 2",
+    ),
+    case(
+        "cylinder sweep without a radius (calibrate)",
+        &[
+            "calibrate",
+            "--sweeps",
+            "sweep-radius.csv",
+            "--out",
+            "p.toml",
+        ],
+        "line 2",
+    ),
+    case(
+        "recorded readings with a short row (import over a good dataset)",
+        &[
+            "dataset",
+            "import",
+            "--readings",
+            "readings-short.csv",
+            "--arena",
+            "l-obstacle",
+            "--out",
+            "ds",
+        ],
+        "line 2",
+    ),
+    case(
+        "recorded pose inside the obstacle (import)",
+        &[
+            "dataset",
+            "import",
+            "--readings",
+            "readings-inside.csv",
+            "--arena",
+            "l-obstacle",
+            "--out",
+            "ds",
+        ],
+        "line 2",
+    ),
+    case(
+        "unknown key in an IR profile (sense)",
+        &[
+            "sense",
+            "--arena",
+            "l-obstacle",
+            "--pose",
+            "0.1,0.1,0",
+            "--ir-profile",
+            "profile-unknown.toml",
+        ],
+        "`gain`",
+    ),
     // --- Wrong messages: the field, not a downstream symptom.
     case(
         "resolution 0 names the field",
@@ -640,11 +728,9 @@ const CASES: &[Case] = &[
     ),
 ];
 
-/// The acceptance test of issue 14; ignored until the command layer is
-/// wired to the hardened library (staging, limits, field names):
-/// `cargo test --release --test hardening -- --ignored`.
+/// The acceptance test of issue 14: every case exits non-zero with one
+/// stderr line holding the expected words, and leaves the fixture untouched.
 #[test]
-#[ignore]
 fn every_class_fails_cleanly_and_touches_nothing() {
     let dir = fixture();
     let before = snapshot(dir);
@@ -717,9 +803,9 @@ fn plan_from_a_cell_to_itself_has_length_plus_zero() {
     assert!(!out.contains("-0.0"), "{out}");
 }
 
-/// Ignored until every command writes through `StagedDir` (issue 14).
+/// Every command writes through `StagedDir`: a rerun replaces the folder
+/// whole, and all but `timing.json` is byte-identical.
 #[test]
-#[ignore]
 fn reruns_replace_the_folder_and_are_byte_identical() {
     let tmp = tempfile::tempdir().unwrap();
     let d = tmp.path();
@@ -761,13 +847,55 @@ fn reruns_replace_the_folder_and_are_byte_identical() {
             d,
         );
     }
-    let (a, b) = (snapshot(&d.join("a")), snapshot(&d.join("b")));
-    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
-    assert!(a.contains_key(Path::new("timing.json")));
-    for (k, v) in &a {
-        if k != Path::new("timing.json") {
-            assert_eq!(Some(v), b.get(k), "{} differs between reruns", k.display());
-        }
+    assert_same_but_timing(&d.join("a"), &d.join("b"), true);
+    // dataset and train twice: the same.
+    for out in ["ds-a", "ds-b"] {
+        ok(
+            &["dataset", "--points", "4", "--rotations", "3", "--out", out],
+            d,
+        );
+    }
+    assert_same_but_timing(&d.join("ds-a"), &d.join("ds-b"), false);
+    for out in ["m-a", "m-b"] {
+        ok(
+            &[
+                "train",
+                "--dataset",
+                "ds-a",
+                "--out",
+                out,
+                "--max-steps",
+                "300",
+                "--block",
+                "100",
+            ],
+            d,
+        );
+    }
+    assert_same_but_timing(&d.join("m-a"), &d.join("m-b"), true);
+    // calibrate twice on a small sweep: the profile and its PNG are the same.
+    ok(
+        &[
+            "sweep",
+            "simulate",
+            "--gaps",
+            "5,15,30",
+            "--bearings",
+            "-90:90:30",
+            "--out",
+            "s.csv",
+        ],
+        d,
+    );
+    for out in ["p-a.toml", "p-b.toml"] {
+        ok(&["calibrate", "--sweeps", "s.csv", "--out", out], d);
+    }
+    for ext in ["toml", "png"] {
+        let read = |stem: &str| std::fs::read(d.join(format!("{stem}.{ext}"))).unwrap();
+        assert!(
+            read("p-a") == read("p-b"),
+            "calibrate's {ext} differs between reruns"
+        );
     }
     let names: Vec<_> = std::fs::read_dir(d)
         .unwrap()
@@ -781,4 +909,30 @@ fn reruns_replace_the_folder_and_are_byte_identical() {
                 && !n.to_string_lossy().ends_with(".prev")),
         "{names:?}"
     );
+}
+
+/// The folders `a` and `b` hold the same files, byte for byte, except
+/// `timing.json` (which must exist when `timed`).
+fn assert_same_but_timing(a: &Path, b: &Path, timed: bool) {
+    let (a, b) = (snapshot(a), snapshot(b));
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    assert_eq!(a.contains_key(Path::new("timing.json")), timed);
+    for (k, v) in &a {
+        if k != Path::new("timing.json") {
+            assert!(
+                Some(v) == b.get(k),
+                "{} differs between reruns",
+                k.display()
+            );
+        }
+    }
+}
+
+/// `pow:Q` as Q → 0 fuses like Bayes instead of printing the prior (Box–Cox form).
+#[test]
+fn pow_with_a_tiny_q_fuses_like_bayes() {
+    let dir = fixture();
+    let pow = ok(&["fuse", "--rule", "pow:1e-17", "0.5", "0.6"], dir);
+    let bayes = ok(&["fuse", "--rule", "bayes", "0.5", "0.6"], dir);
+    assert_eq!(pow, bayes);
 }

@@ -57,7 +57,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         );
     }
     let header = format!(
-        "Fitted by `irmodel calibrate` to {} sweep rows in {seconds:.1} s ({} evaluations, {}):\n{}\n\
+        "Fitted by `irmodel calibrate` to {} sweep rows ({} evaluations, {}):\n{}\n\
          Start profile: {} (sha256 {}), prior weight {}.\n\n\
          Before (start profile on these sweeps):\n{}\nAfter (this profile on these sweeps):\n{}",
         rows.len(),

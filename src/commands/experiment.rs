@@ -7,8 +7,8 @@ use crate::error::{Error, Result};
 use crate::experiment::report::rows_csv;
 use crate::experiment::table1::{run_table1, Table1Config};
 use crate::experiment::table2::{self, Table2Config};
-use crate::plot::map::{cells_to_world, plot_map, Overlay};
 use crate::limits::{self, Quantity, Size};
+use crate::plot::map::{cells_to_world, plot_map, Overlay};
 use crate::plot::PALETTE;
 use crate::staged::StagedDir;
 use clap::{Args, Subcommand};
@@ -79,7 +79,9 @@ fn table2(a: &RunArgs) -> Result<()> {
         // Every iteration of every seed updates at least one cell.
         let work = Size::product(&[n, config.map.iterations as u64]);
         let what = format!("--seeds {n} × `iterations` {}", config.map.iterations);
-        limits::current().check(Quantity::Updates, &what, work).map(|_| ())
+        limits::current()
+            .check(Quantity::Updates, &what, work)
+            .map(|_| ())
     })?;
     let t0 = std::time::Instant::now();
     let profile_sha256 = config.map.profile()?.hash();

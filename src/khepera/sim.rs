@@ -77,7 +77,13 @@ impl ExploreConfig {
         // The Khepera I's top speed is about 1 m/s.
         within("braitenberg.cruise_speed", b.cruise_speed, 0.0, 1.0, true)?;
         within("braitenberg.wander", b.wander, 0.0, 10.0, false)?;
-        within("braitenberg.wander_memory", b.wander_memory, 0.0, 1.0, false)
+        within(
+            "braitenberg.wander_memory",
+            b.wander_memory,
+            0.0,
+            1.0,
+            false,
+        )
     }
 }
 

@@ -5,6 +5,7 @@
 #![allow(deprecated)] // burn 0.22 deprecates the NdArray device, the backend this crate enables.
 
 use super::local::N_INPUTS;
+use burn::module::{ModuleMapper, Param, ParamId};
 use burn::nn::{Linear, LinearConfig, Sigmoid};
 use burn::prelude::*;
 use std::sync::Mutex;
@@ -73,6 +74,32 @@ impl InverseSensorNet {
             out.extend(b.val().into_data().to_vec::<f32>().unwrap_or_default());
         }
         out
+    }
+}
+
+/// First of the fixed parameter ids; ids are saved in `model.bpk`, and ids
+/// this large take the same 8 bytes there as burn's random ones.
+const STABLE_ID_BASE: u64 = 1 << 62;
+
+/// Numbers the parameters in traversal order (burn draws their ids from an
+/// unseeded generator, which would make two runs with the same seed save
+/// different `model.bpk` bytes).
+#[derive(Default)]
+struct StableIds(u64);
+
+impl ModuleMapper for StableIds {
+    fn map_float<const D: usize>(&mut self, mut param: Param<Tensor<D>>) -> Param<Tensor<D>> {
+        param.id = ParamId::from(STABLE_ID_BASE + self.0);
+        self.0 += 1;
+        param
+    }
+}
+
+impl InverseSensorNet {
+    /// The same network with its parameters numbered deterministically, so
+    /// that its saved bytes depend on its weights alone.
+    pub fn with_stable_ids(self) -> Self {
+        self.map(&mut StableIds::default())
     }
 }
 

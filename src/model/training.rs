@@ -416,6 +416,7 @@ pub fn save(outcome: &TrainOutcome, dir: &Path) -> Result<ModelMetadata> {
     let bytes = outcome
         .model
         .clone()
+        .with_stable_ids()
         .into_record()
         .into_bytes()
         .map_err(|e| Error::format(&model_path, format!("cannot save the model: {e}")))?;
