@@ -1,12 +1,14 @@
 //! The inverse sensor model: online training steps (batch 1, burn autodiff
-//! on NdArray) and inference of one reading's local map (one batched
-//! forward pass over ~600 cells, the mapping loop's per-iteration call).
+//! on NdArray) and inference of one reading's local map (~600 cells, the
+//! mapping loop's per-iteration call) by the fast path, beside burn's
+//! batched forward pass on the same cells.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use irmodel::arena::Arena;
 use irmodel::dataset::{Dataset, DatasetConfig};
 use irmodel::khepera::ir::IrSensors;
-use irmodel::model::{self, InverseSensorModel, LocalMapSpec, TrainConfig};
+use irmodel::model::network::{inference_device, predict_rows};
+use irmodel::model::{self, features, InverseSensorModel, LocalMapSpec, TrainConfig};
 use std::hint::black_box;
 
 /// The same allocator as the `irmodel` binary (burn allocates on every op).
@@ -54,6 +56,18 @@ fn bench(c: &mut Criterion) {
     g.throughput(Throughput::Elements(cells.len() as u64));
     g.bench_function("predict 613 cells", |b| {
         b.iter(|| black_box(m.predict(black_box(&ir), &cells)))
+    });
+    // The same cells through burn's forward pass (the reference).
+    let device = inference_device();
+    let scaling = m.fast().scaling;
+    g.bench_function("predict 613 cells, burn forward", |b| {
+        b.iter(|| {
+            let rows: Vec<f32> = cells
+                .iter()
+                .flat_map(|c| features(black_box(&ir), *c, &m.spec(), scaling))
+                .collect();
+            black_box(predict_rows(m.network(), rows, &device))
+        })
     });
     g.finish();
 }

@@ -35,6 +35,22 @@ pub const BUILTIN: &[(&str, &str)] = &[
         "lab-15x20",
         include_str!("../experiments/arenas/lab-15x20.toml"),
     ),
+    (
+        "mix-walls",
+        include_str!("../experiments/arenas/mix-walls.toml"),
+    ),
+    (
+        "mix-corners",
+        include_str!("../experiments/arenas/mix-corners.toml"),
+    ),
+    (
+        "mix-thin-walls",
+        include_str!("../experiments/arenas/mix-thin-walls.toml"),
+    ),
+    (
+        "mix-cylinders",
+        include_str!("../experiments/arenas/mix-cylinders.toml"),
+    ),
 ];
 
 /// The shape of one obstacle.

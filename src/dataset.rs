@@ -6,6 +6,11 @@
 //! from the arena, so the set stays small and the same format can hold
 //! readings taken on a real robot at measured poses.
 //!
+//! A set may span several arenas (`arenas` in the manifest): each arena gets
+//! the same points × rotations design, its points numbered after the
+//! previous arena's, and each sample's true local map comes from its own
+//! arena. A single-arena manifest has no `arenas` entry.
+//!
 //! Files: `poses.csv` (columns `point,rotation,x,y,theta,ir0..ir7`; x, y in
 //! metres, theta in degrees CCW from +x) and `manifest.json`.
 
@@ -33,11 +38,30 @@ pub const FORMAT_VERSION: u32 = 1;
 pub const DISTANCE_BANDS_MM: [(f64, f64); 4] =
     [(2.0, 10.0), (10.0, 20.0), (20.0, 30.0), (30.0, 45.0)];
 
+/// Built-in recipes: named sets over several built-in arenas, the
+/// [`DatasetConfig`] design in each.
+pub const RECIPES: &[(&str, &[&str])] = &[(
+    "training-mix",
+    // The paper's L, straight walls, concave and convex corners, thin (20 mm)
+    // walls and small cylinders (r 10–15 mm); files under experiments/arenas/.
+    &[
+        "l-obstacle",
+        "mix-walls",
+        "mix-corners",
+        "mix-thin-walls",
+        "mix-cylinders",
+    ],
+)];
+
 /// How to generate a training set.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct DatasetConfig {
-    /// Built-in arena name or arena file.
-    pub arena: String,
+    /// Built-in arena names or arena files: one (the paper's L by default),
+    /// or several for one set over all of them, the design below in each.
+    pub arenas: Vec<String>,
+    /// The name of a multi-arena set in its manifest (default: the arenas
+    /// joined by `+`; a recipe's name for a recipe).
+    pub name: Option<String>,
     pub points: usize,
     pub rotations: usize,
     pub seed: u64,
@@ -48,12 +72,34 @@ pub struct DatasetConfig {
 impl Default for DatasetConfig {
     fn default() -> Self {
         DatasetConfig {
-            arena: "l-obstacle".into(),
+            arenas: vec!["l-obstacle".into()],
+            name: None,
             points: 78,
             rotations: 72,
             seed: 1,
             noise: true,
         }
+    }
+}
+
+impl DatasetConfig {
+    /// The default design over the arenas of the built-in recipe `name`.
+    pub fn recipe(name: &str) -> Result<Self> {
+        let (name, arenas) = RECIPES.iter().find(|(n, _)| *n == name).ok_or_else(|| {
+            let names: Vec<&str> = RECIPES.iter().map(|(n, _)| *n).collect();
+            Error::field(
+                "recipe",
+                format!(
+                    "`{name}` is not a built-in recipe (built-ins: {})",
+                    names.join(", ")
+                ),
+            )
+        })?;
+        Ok(DatasetConfig {
+            arenas: arenas.iter().map(|a| a.to_string()).collect(),
+            name: Some(name.to_string()),
+            ..DatasetConfig::default()
+        })
     }
 }
 
@@ -76,12 +122,28 @@ pub enum Feature {
     Curved,
 }
 
+/// One arena of a dataset and the range of point ids made in it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ArenaPart {
+    /// Built-in name or file, as given.
+    pub arena: String,
+    pub arena_name: String,
+    /// Point ids `first_point .. first_point + points`.
+    pub first_point: usize,
+    pub points: usize,
+}
+
 /// `manifest.json`: what the set is and how it was made.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Manifest {
     pub format_version: u32,
+    /// The arena (built-in name or file); for a multi-arena set, the set's
+    /// name (a recipe name, or the arenas joined by `+`).
     pub arena: String,
     pub arena_name: String,
+    /// The arenas of a multi-arena set, in order; absent for one arena.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub arenas: Vec<ArenaPart>,
     pub seed: u64,
     pub points: usize,
     pub rotations: usize,
@@ -108,6 +170,21 @@ pub enum Source {
     Simulated,
     /// Recorded on a robot and read by `irmodel dataset import`.
     Imported,
+}
+
+impl Manifest {
+    /// The set's arenas: `arenas`, or the one arena with all points.
+    pub fn parts(&self) -> Vec<ArenaPart> {
+        if !self.arenas.is_empty() {
+            return self.arenas.clone();
+        }
+        vec![ArenaPart {
+            arena: self.arena.clone(),
+            arena_name: self.arena_name.clone(),
+            first_point: 0,
+            points: self.points,
+        }]
+    }
 }
 
 /// A loaded or generated training set.
@@ -285,56 +362,88 @@ pub fn test_poses<R: Rng>(
 }
 
 impl Dataset {
-    /// Generates the training set: points, then `rotations` headings each,
-    /// read by the simulated IR sensors.
+    /// Generates the training set: in each arena of `config`, points, then
+    /// `rotations` headings each, read by the simulated IR sensors. The
+    /// arenas draw their points and noise one after the other from the same
+    /// two streams, so a one-arena set is what it was before sets could
+    /// have several.
     pub fn generate(config: &DatasetConfig, sensors: &IrSensors) -> Result<Dataset> {
+        let arenas = &config.arenas;
         if config.points == 0 {
             return Err(Error::field("points", "must be at least 1"));
         }
         if config.rotations == 0 {
             return Err(Error::field("rotations", "must be at least 1"));
         }
+        if arenas.is_empty() {
+            return Err(Error::field("arenas", "must name at least one arena"));
+        }
         let rows = limits::current().check(
             limits::Quantity::DatasetRows,
-            "dataset: points × rotations",
-            Size::product(&[config.points as u64, config.rotations as u64]),
+            "dataset: arenas × points × rotations",
+            Size::product(&[
+                arenas.len() as u64,
+                config.points as u64,
+                config.rotations as u64,
+            ]),
         )?;
-        let arena = Arena::load(&config.arena)?;
         let mut point_rng = rng_for(config.seed, stream::DATASET_POINTS);
         let mut noise_rng = rng_for(config.seed, stream::DATASET_NOISE);
-        let points = choose_points(&arena, config.points, &mut point_rng)?;
         let mut samples = Vec::with_capacity(rows);
-        for (i, (p, _, _)) in points.iter().enumerate() {
-            for r in 0..config.rotations {
-                let theta_deg = 360.0 * r as f64 / config.rotations as f64;
-                let pose = Pose::new(p.x, p.y, theta_deg.to_radians());
-                let ir = if config.noise {
-                    sensors.read(&arena, &pose, Some(&mut noise_rng))
-                } else {
-                    sensors.read::<rand_chacha::ChaCha8Rng>(&arena, &pose, None)
-                };
-                samples.push(Sample {
-                    point: i,
-                    rotation: r,
-                    pose,
-                    ir,
-                });
-            }
-        }
         let mut strata: Vec<(Feature, String, usize)> = Vec::new();
-        for (_, f, b) in &points {
-            let band = format!("{}-{} mm", DISTANCE_BANDS_MM[*b].0, DISTANCE_BANDS_MM[*b].1);
-            match strata.iter_mut().find(|(sf, sb, _)| sf == f && *sb == band) {
-                Some(s) => s.2 += 1,
-                None => strata.push((*f, band, 1)),
+        let mut parts = Vec::with_capacity(arenas.len());
+        for a in arenas {
+            let arena = Arena::load(a)?;
+            let first = parts.len() * config.points;
+            let points = choose_points(&arena, config.points, &mut point_rng)?;
+            for (i, (p, _, _)) in points.iter().enumerate() {
+                for r in 0..config.rotations {
+                    let theta_deg = 360.0 * r as f64 / config.rotations as f64;
+                    let pose = Pose::new(p.x, p.y, theta_deg.to_radians());
+                    let ir = if config.noise {
+                        sensors.read(&arena, &pose, Some(&mut noise_rng))
+                    } else {
+                        sensors.read::<rand_chacha::ChaCha8Rng>(&arena, &pose, None)
+                    };
+                    samples.push(Sample {
+                        point: first + i,
+                        rotation: r,
+                        pose,
+                        ir,
+                    });
+                }
             }
+            for (_, f, b) in &points {
+                let band = format!("{}-{} mm", DISTANCE_BANDS_MM[*b].0, DISTANCE_BANDS_MM[*b].1);
+                match strata.iter_mut().find(|(sf, sb, _)| sf == f && *sb == band) {
+                    Some(s) => s.2 += 1,
+                    None => strata.push((*f, band, 1)),
+                }
+            }
+            parts.push(ArenaPart {
+                arena: a.clone(),
+                arena_name: arena.name,
+                first_point: first,
+                points: config.points,
+            });
         }
+        let single = parts.len() == 1;
+        let name = config.name.clone().unwrap_or_else(|| arenas.join("+"));
         let manifest = Manifest {
             format_version: FORMAT_VERSION,
-            arena: config.arena.clone(),
-            arena_name: arena.name.clone(),
+            arena: if single {
+                parts[0].arena.clone()
+            } else {
+                name.clone()
+            },
+            arena_name: if single {
+                parts[0].arena_name.clone()
+            } else {
+                name
+            },
+            arenas: if single { Vec::new() } else { parts },
             seed: config.seed,
-            points: config.points,
+            points: arenas.len() * config.points,
             rotations: config.rotations,
             rows: samples.len(),
             noise: config.noise,
@@ -395,10 +504,13 @@ impl Dataset {
             ));
         }
         let manifest = Manifest::parse(&manifest_path, &io::read_string(&manifest_path)?)?;
-        let arena = manifest_arena(&manifest, &manifest_path)?;
+        let parts = manifest.parts();
+        let arenas = load_arenas(&parts, &manifest_path)?;
         let csv_path = dir.join(POSES_FILE);
         let text = io::read_string(&csv_path)?;
-        let samples = parse_poses_with(&csv_path, &text, |s| check_sample(&manifest, &arena, s))?;
+        let samples = parse_poses_with(&csv_path, &text, |s| {
+            check_sample(&manifest, &parts, &arenas, s)
+        })?;
         if samples.len() != manifest.rows {
             return Err(Error::format(
                 &csv_path,
@@ -412,10 +524,36 @@ impl Dataset {
         Ok(Dataset { manifest, samples })
     }
 
-    /// The arena the set was made in, as its manifest names it; refused if
-    /// the arena file now holds an arena of another name.
-    pub fn arena(&self, dir: &Path) -> Result<Arena> {
-        manifest_arena(&self.manifest, &dir.join(MANIFEST_FILE))
+    /// For each sample, the index into [`Manifest::parts`] of its arena;
+    /// an error names the first sample whose point belongs to no arena.
+    pub fn arena_indices(&self) -> Result<Vec<usize>> {
+        let parts = self.manifest.parts();
+        if parts.len() == 1 {
+            return Ok(vec![0; self.samples.len()]);
+        }
+        self.samples
+            .iter()
+            .enumerate()
+            .map(|(i, s)| {
+                parts
+                    .iter()
+                    .position(|p| (p.first_point..p.first_point + p.points).contains(&s.point))
+                    .ok_or_else(|| {
+                        Error::invalid(format!(
+                            "poses.csv row {}: point {} is in none of the manifest's arenas",
+                            i + 2,
+                            s.point
+                        ))
+                    })
+            })
+            .collect()
+    }
+
+    /// The arenas the set was made in (in [`Manifest::parts`] order), as
+    /// its manifest names them; refused if an arena file now holds an arena
+    /// of another name.
+    pub fn arenas(&self, dir: &Path) -> Result<Vec<Arena>> {
+        load_arenas(&self.manifest.parts(), &dir.join(MANIFEST_FILE))
     }
 
     /// SHA-256 of the `poses.csv` content (recorded with trained models).
@@ -450,36 +588,71 @@ impl Manifest {
                 ),
             ));
         }
+        let mut next = 0;
+        for (i, p) in m.arenas.iter().enumerate() {
+            if p.first_point != next || p.points == 0 {
+                return Err(Error::format(
+                    path,
+                    format!(
+                        "`arenas[{i}]`: `first_point` {} and `points` {}: the arenas must number the points 0.. one after another, each at least one",
+                        p.first_point, p.points
+                    ),
+                ));
+            }
+            next += p.points;
+        }
+        if !m.arenas.is_empty() && next != m.points {
+            return Err(Error::format(
+                path,
+                format!("`arenas` hold {next} points, but `points` is {}", m.points),
+            ));
+        }
         Ok(m)
     }
 }
 
-/// The arena `manifest` (read from `path`) names; refused if it now holds
-/// an arena of another name than the set was made in.
-fn manifest_arena(manifest: &Manifest, path: &Path) -> Result<Arena> {
-    let arena =
-        Arena::load(&manifest.arena).map_err(|e| Error::format(path, format!("`arena`: {e}")))?;
-    if arena.name != manifest.arena_name {
-        return Err(Error::format(
-            path,
-            format!(
-                "`arena` `{}` now holds an arena named `{}`, but `arena_name` says the set was made in `{}`: the arena file was swapped or renamed",
-                manifest.arena, arena.name, manifest.arena_name
-            ),
-        ));
-    }
-    Ok(arena)
+/// The arenas of `parts`, loaded; refused (naming `manifest_path`) if an
+/// arena file now holds an arena of another name than the set was made in.
+fn load_arenas(parts: &[ArenaPart], manifest_path: &Path) -> Result<Vec<Arena>> {
+    parts
+        .iter()
+        .map(|p| {
+            let arena = Arena::load(&p.arena)
+                .map_err(|e| Error::format(manifest_path, format!("`arena`: {e}")))?;
+            if arena.name != p.arena_name {
+                return Err(Error::format(
+                    manifest_path,
+                    format!(
+                        "`arena` `{}` now holds an arena named `{}`, but `arena_name` says the set was made in `{}`: the arena file was swapped or renamed",
+                        p.arena, arena.name, p.arena_name
+                    ),
+                ));
+            }
+            Ok(arena)
+        })
+        .collect()
 }
 
 /// A row of a loaded set: ids below the manifest's counts, the robot's
-/// centre in the free space of the set's arena.
-fn check_sample(m: &Manifest, arena: &Arena, s: &Sample) -> std::result::Result<(), String> {
+/// centre in the free space of the arena its point belongs to.
+fn check_sample(
+    m: &Manifest,
+    parts: &[ArenaPart],
+    arenas: &[Arena],
+    s: &Sample,
+) -> std::result::Result<(), String> {
     if s.point >= m.points || s.rotation >= m.rotations {
         return Err(format!(
             "point {} / rotation {}: manifest.json has {} points × {} rotations (ids from 0)",
             s.point, s.rotation, m.points, m.rotations
         ));
     }
+    // Manifest::parse checked that the parts tile 0..points.
+    let k = parts
+        .iter()
+        .position(|p| s.point < p.first_point + p.points)
+        .unwrap_or(0);
+    let arena = &arenas[k];
     let p = s.pose.position();
     if arena.is_occupied(p) {
         let [w, h] = arena.size;

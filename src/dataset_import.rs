@@ -38,6 +38,7 @@ pub fn import(path: &Path, arena: &str, profile: Option<&IrProfile>) -> Result<D
         format_version: FORMAT_VERSION,
         arena: arena.to_string(),
         arena_name: a.name.clone(),
+        arenas: Vec::new(),
         seed: 0,
         points,
         rotations: per_point.iter().copied().max().unwrap_or(0),

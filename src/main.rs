@@ -2,8 +2,8 @@
 //! command layer (`irmodel::commands`), which does the work.
 
 use clap::{Parser, Subcommand};
-use irmodel::commands::{self, dataset, experiment, fuse, local_map, map, plan, plot, score};
-use irmodel::commands::{calibrate, sense, sweep, train};
+use irmodel::commands::{self, dataset, evaluate, experiment, fuse, local_map, map, plan, plot};
+use irmodel::commands::{calibrate, score, sense, sweep, train};
 use std::process::ExitCode;
 
 /// burn allocates small buffers on every tensor op; mimalloc makes batch-1
@@ -22,15 +22,17 @@ struct Cli {
 enum Command {
     /// Print the 8 raw IR readings of the simulated Khepera at given poses.
     Sense(sense::SenseArgs),
-    /// Generate the training set (points × rotations around the L obstacle), or `import` one recorded on a robot.
+    /// Generate a training set (points × rotations in the L arena, in several arenas, or a recipe), or `import` one recorded on a robot.
     Dataset(dataset::DatasetArgs),
     /// Fit an IR profile to measured sweeps (wall and cylinder at known gaps and bearings).
     Calibrate(calibrate::CalibrateArgs),
     /// Simulate sweep files from a profile, or check a profile against sweep files.
     #[command(subcommand)]
     Sweep(sweep::SweepCommand),
-    /// Train the 12-10-1 inverse sensor model online (batch 1) until the block MSE reaches the target.
+    /// Train the 12-10-1 inverse sensor model online (batch 1) until the block MSE reaches the target (or, with --reference, a wider reference network).
     Train(train::TrainArgs),
+    /// Score a model's local maps against labelled truth (MSE, Brier, skill, cross-entropy, ECE), beside a reference model.
+    Evaluate(evaluate::EvaluateArgs),
     /// Print the model's local map for raw IR readings (CSV: reading,x,y,p).
     LocalMap(local_map::LocalMapArgs),
     /// Explore an arena and build an occupancy map with the network and a fusion rule.
@@ -57,6 +59,7 @@ fn main() -> ExitCode {
         Command::Calibrate(a) => calibrate::run(&a),
         Command::Sweep(c) => sweep::run(&c),
         Command::Train(a) => train::run(&a),
+        Command::Evaluate(a) => evaluate::run(&a),
         Command::LocalMap(a) => local_map::run(&a),
         Command::Map(a) => map::run(&a),
         Command::Experiment(e) => experiment::run(&e),

@@ -328,7 +328,7 @@ fn model_metadata_and_weights() {
         let sha = irmodel::io::sha256_hex(b);
         let mut m = meta.clone();
         m["model_sha256"] = sha.clone().into();
-        m["layout_sha256"] = model::layout_sha256(&sha, &layout).into();
+        m["layout_sha256"] = model::layout_sha256(&sha, &layout, &[10]).into();
         std::fs::write(dir.join("metadata.json"), m.to_string()).unwrap();
         std::fs::write(dir.join("model.bpk"), b).unwrap();
         InverseSensorModel::load(&dir)

@@ -190,7 +190,7 @@ fn fixture() -> &'static Path {
         let sha = irmodel::io::sha256_hex(&longer);
         let layout = serde_json::from_value(meta["layout"].clone()).unwrap();
         let mut m = meta.clone();
-        m["layout_sha256"] = irmodel::model::layout_sha256(&sha, &layout).into();
+        m["layout_sha256"] = irmodel::model::layout_sha256(&sha, &layout, &[10]).into();
         m["model_sha256"] = sha.into();
         model("model-trailing", &m, &longer);
         tmp

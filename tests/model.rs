@@ -5,7 +5,8 @@
 use irmodel::arena::Arena;
 use irmodel::dataset::{Dataset, DatasetConfig};
 use irmodel::khepera::ir::IrSensors;
-use irmodel::model::{self, InverseSensorModel, TrainConfig};
+use irmodel::model::{self, InputScaling, InverseSensorModel, TrainConfig};
+use irmodel::progress::Silent;
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -30,7 +31,7 @@ fn quick(max_steps: usize) -> TrainConfig {
 /// A small trained model saved in a fresh folder.
 fn saved_model(dir: &Path) -> model::TrainOutcome {
     let (d, a) = dataset();
-    let o = model::train(d, a, &quick(4000), &irmodel::progress::Silent).unwrap();
+    let o = model::train(d, a, &quick(4000), &Silent).unwrap();
     model::training::save(&o, dir).unwrap();
     o
 }
@@ -42,7 +43,7 @@ fn training_reaches_the_papers_target() {
         max_steps: 300_000,
         ..TrainConfig::default()
     };
-    let o = model::train(d, a, &config, &irmodel::progress::Silent).unwrap();
+    let o = model::train(d, a, &config, &Silent).unwrap();
     assert!(
         o.reached_target,
         "block MSE {:.4} after {} steps",
@@ -50,8 +51,8 @@ fn training_reaches_the_papers_target() {
     );
     assert!(o.final_block_mse <= 0.03);
     let v = o.validation.as_ref().unwrap();
-    assert_eq!(v.points, 10);
-    assert!(v.mse < 0.06, "validation MSE {}", v.mse);
+    assert_eq!(o.validation_points.len(), 10);
+    assert!(v.overall.mse < 0.06, "validation MSE {}", v.overall.mse);
     eprint!("{}", o.summary());
 }
 
@@ -122,7 +123,7 @@ fn corrupted_or_missing_model_file_is_a_clear_error() {
         std::fs::write(&path, &bytes).unwrap();
         let sha = irmodel::io::sha256_hex(&bytes);
         let layout = serde_json::from_value(meta["layout"].clone()).unwrap();
-        meta["layout_sha256"] = model::layout_sha256(&sha, &layout).into();
+        meta["layout_sha256"] = model::layout_sha256(&sha, &layout, &[10]).into();
         meta["model_sha256"] = sha.into();
         std::fs::write(&meta_path, meta.to_string()).unwrap();
         let e = InverseSensorModel::load(dir.path())
@@ -171,7 +172,7 @@ fn trailing_bytes_and_an_edited_layout_are_refused() {
         "the layout is tied to the old weights: {e}"
     );
     let layout = serde_json::from_value(meta["layout"].clone()).unwrap();
-    meta["layout_sha256"] = model::layout_sha256(&sha, &layout).into();
+    meta["layout_sha256"] = model::layout_sha256(&sha, &layout, &[10]).into();
     std::fs::write(&meta_path, meta.to_string()).unwrap();
     let e = load().unwrap_err();
     assert!(e.contains("model.bpk") && e.contains("trailing"), "{e}");
@@ -203,15 +204,15 @@ fn trailing_bytes_and_an_edited_layout_are_refused() {
 #[test]
 fn same_seed_same_weights() {
     let (d, a) = dataset();
-    let a1 = model::train(d, a, &quick(3000), &irmodel::progress::Silent).unwrap();
-    let a2 = model::train(d, a, &quick(3000), &irmodel::progress::Silent).unwrap();
+    let a1 = model::train(d, a, &quick(3000), &Silent).unwrap();
+    let a2 = model::train(d, a, &quick(3000), &Silent).unwrap();
     assert_eq!(a1.model.parameters(), a2.model.parameters());
     assert_eq!(a1.curve, a2.curve);
     let other = TrainConfig {
         seed: 2,
         ..quick(3000)
     };
-    let b = model::train(d, a, &other, &irmodel::progress::Silent).unwrap();
+    let b = model::train(d, a, &other, &Silent).unwrap();
     assert_ne!(a1.model.parameters(), b.model.parameters());
 }
 
@@ -245,4 +246,105 @@ fn local_maps_are_read_validated_and_written_as_csv() {
     let csv = local_maps_csv(&cells, &maps);
     assert_eq!(csv.lines().count(), 1 + 2 * 441);
     assert!(csv.lines().last().unwrap().starts_with("2,"));
+}
+
+#[test]
+fn hidden_and_scaling_round_trip_and_are_checked_on_load() {
+    let (d, a) = dataset();
+    let config = TrainConfig {
+        hidden: 4,
+        scaling: InputScaling::Log,
+        ..quick(3000)
+    };
+    let o = model::train(d, a, &config, &Silent).unwrap();
+    assert_eq!(o.model.weight_shapes(), [[12, 4], [4, 1]]);
+    let dir = tempfile::tempdir().unwrap();
+    model::training::save(&o, dir.path()).unwrap();
+    let m = InverseSensorModel::load(dir.path()).unwrap();
+    let meta = m.metadata();
+    assert_eq!(meta.hidden_layers, [4]);
+    assert_eq!(meta.training.hidden, 4);
+    assert!(
+        meta.architecture.starts_with("12-4-1 MLP"),
+        "{}",
+        meta.architecture
+    );
+    assert_eq!(meta.layout.scaling, InputScaling::Log);
+    assert_eq!(meta.training.scaling, InputScaling::Log);
+    assert!(meta.layout.inputs[0].scaling.starts_with("ln(1 + reading)"));
+    assert!(!meta.reference);
+    // The loaded model computes the same local maps as the trained one.
+    let ir = d.samples[40].ir;
+    let cells = m.spec().cells();
+    let fresh = InverseSensorModel::from_trained(o.model, meta.clone());
+    assert_eq!(m.predict(&ir, &cells), fresh.predict(&ir, &cells));
+
+    let meta_path = dir.path().join("metadata.json");
+    let good: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&meta_path).unwrap()).unwrap();
+    let load_with = |edit: &dyn Fn(&mut serde_json::Value)| {
+        let mut v = good.clone();
+        edit(&mut v);
+        std::fs::write(&meta_path, v.to_string()).unwrap();
+        InverseSensorModel::load(dir.path())
+            .unwrap_err()
+            .to_string()
+    };
+    // A layout that claims linear readings while its inputs say log.
+    let e = load_with(&|v| v["layout"]["scaling"] = "linear".into());
+    assert!(e.contains("metadata.json") && e.contains("input 0"), "{e}");
+    // Layout and training settings disagree on the scaling.
+    let e = load_with(&|v| v["scaling"] = "linear".into());
+    assert!(e.contains("scaling"), "{e}");
+    // Hidden layers that do not match the model file's weights: refused by
+    // the layout hash, and, with the hash redone, by the weight shapes.
+    let five = |v: &mut serde_json::Value| {
+        v["hidden_layers"] = serde_json::json!([5]);
+        v["hidden"] = 5.into();
+        v["architecture"] = irmodel::model::network::architecture(&[5]).into();
+    };
+    let e = load_with(&five);
+    assert!(e.contains("layout_sha256"), "{e}");
+    let e = load_with(&|v| {
+        five(v);
+        let layout = serde_json::from_value(v["layout"].clone()).unwrap();
+        let sha = v["model_sha256"].as_str().unwrap().to_string();
+        v["layout_sha256"] = model::layout_sha256(&sha, &layout, &[5]).into();
+    });
+    assert!(e.contains("model.bpk") && e.contains("shape"), "{e}");
+    // Hidden layers that disagree with the architecture or `hidden`.
+    let e = load_with(&|v| v["hidden_layers"] = serde_json::json!([10]));
+    assert!(e.contains("hidden_layers"), "{e}");
+    let e = load_with(&|v| v["architecture"] = "12-10-1 MLP".into());
+    assert!(e.contains("architecture"), "{e}");
+    // An older metadata version is refused with a hint.
+    let e = load_with(&|v| v["format_version"] = 1.into());
+    assert!(
+        e.contains("format_version 1") && e.contains("retrain"),
+        "{e}"
+    );
+    assert!(!e.contains('\n'));
+}
+
+/// The default settings stop reliably: every seed 1..=10 reaches the
+/// paper's block MSE ≤ 0.03 well inside the step budget. Slow (≈ 10 runs of
+/// training): `cargo test --release --test model -- --ignored`.
+#[test]
+#[ignore]
+fn default_training_stops_for_seeds_1_to_10() {
+    let (d, a) = dataset();
+    for seed in 1..=10 {
+        let config = TrainConfig {
+            seed,
+            max_steps: 500_000,
+            ..TrainConfig::default()
+        };
+        let o = model::train(d, a, &config, &Silent).unwrap();
+        eprintln!("seed {seed}: {} steps, {:.1} s", o.steps, o.seconds);
+        assert!(
+            o.reached_target,
+            "seed {seed}: block MSE {:.4} after {} steps",
+            o.final_block_mse, o.steps
+        );
+    }
 }

@@ -1,4 +1,6 @@
-//! `irmodel dataset`: generates and saves the training set;
+//! `irmodel dataset`: generates and saves the training set, in one arena
+//! (the paper's L by default), several (`--arena A --arena B …`) or a
+//! built-in recipe (`--recipe training-mix`);
 //! `irmodel dataset import`: builds one from readings a real robot recorded.
 
 use crate::dataset::{Dataset, DatasetConfig};
@@ -43,9 +45,14 @@ pub struct ImportArgs {
 /// The flags of `irmodel dataset` (generation).
 #[derive(Args)]
 pub struct GenerateArgs {
-    /// Arena (built-in name or file).
-    #[arg(long, default_value = "l-obstacle")]
-    pub arena: String,
+    /// Arena (built-in name or file); repeat it for one set over several
+    /// arenas, the points × rotations design in each [default: l-obstacle].
+    #[arg(long = "arena", value_name = "ARENA")]
+    pub arenas: Vec<String>,
+    /// A built-in recipe of arenas instead: training-mix (the L, straight
+    /// walls, concave and convex corners, thin walls, small cylinders).
+    #[arg(long, conflicts_with = "arenas")]
+    pub recipe: Option<String>,
     /// Number of training points.
     #[arg(long, default_value_t = DatasetConfig::default().points)]
     pub points: usize,
@@ -91,12 +98,20 @@ fn import(a: &ImportArgs) -> Result<()> {
 
 fn generate_command(a: &GenerateArgs) -> Result<()> {
     let sensors = IrSensors::new(IrProfile::load(&a.ir_profile)?);
+    let base = match &a.recipe {
+        Some(r) => DatasetConfig::recipe(r).map_err(|e| e.for_flags(&[("recipe", "--recipe")]))?,
+        None if a.arenas.is_empty() => DatasetConfig::default(),
+        None => DatasetConfig {
+            arenas: a.arenas.clone(),
+            ..DatasetConfig::default()
+        },
+    };
     let config = DatasetConfig {
-        arena: a.arena.clone(),
         points: a.points,
         rotations: a.rotations,
         seed: a.seed,
         noise: !a.no_noise,
+        ..base
     };
     generate_with(&config, &sensors, &a.out)
         .map(|_| ())
@@ -116,10 +131,11 @@ fn generate_with(config: &DatasetConfig, sensors: &IrSensors, out: &Path) -> Res
     d.save(staged.path())?;
     staged.commit()?;
     eprintln!(
-        "wrote {} poses ({} points × {} rotations) to {}",
+        "wrote {} poses ({} points × {} rotations in {}) to {}",
         d.samples.len(),
         config.points,
         config.rotations,
+        config.arenas.join(", "),
         out.display()
     );
     Ok(d)

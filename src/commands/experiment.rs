@@ -1,7 +1,7 @@
 //! `irmodel experiment table1|table2`: runs an experiment of the paper and
 //! writes its tables, maps and plots into `--out`.
 
-use super::{model_or_default, Bar};
+use super::{mapping_model, Bar};
 use crate::arena::Arena;
 use crate::error::{Error, Result};
 use crate::experiment::report::rows_csv;
@@ -88,7 +88,7 @@ fn table2(a: &RunArgs) -> Result<()> {
     let arena = Arena::load(&config.arena)?;
     config.map.grid_spec(&arena)?;
     let staged = StagedDir::new(&a.out("table2"))?;
-    let model = model_or_default(config.model.as_deref())?;
+    let model = mapping_model(config.model.as_deref())?;
     let report = table2::run(&config, &model, &seeds, &Bar::new())?;
     let out = staged.path();
     let csv = out.join("table2.csv");

@@ -2,7 +2,7 @@
 //! writes `map.pgm`/`map.yaml` (ROS map_server), `map.csv`, `map.png`,
 //! `trajectory.csv`, `run.json` and `timing.json`.
 
-use super::{model_dir, model_or_default};
+use super::{mapping_model, model_dir};
 use crate::arena::Arena;
 use crate::error::Result;
 use crate::fusion::Rule;
@@ -102,7 +102,7 @@ pub fn run(a: &MapArgs) -> Result<()> {
     let profile_sha256 = config.profile()?.hash();
     arena.checked_grid_spec("resolution", config.resolution, config.margin_cells)?;
     let staged = StagedDir::new(&a.out)?;
-    let model = model_or_default(a.model.as_deref())?;
+    let model = mapping_model(a.model.as_deref())?;
     crate::mapping::check_survey_size(&config, model.spec().radius_m)?;
     let bar = super::Bar::new();
     bar.start(config.iterations as u64, &format!("map {}", rule.name()));

@@ -5,6 +5,7 @@
 
 pub mod calibrate;
 pub mod dataset;
+pub mod evaluate;
 pub mod experiment;
 pub mod fuse;
 pub mod local_map;
@@ -105,6 +106,19 @@ pub fn model_or_default(dir: Option<&Path>) -> Result<InverseSensorModel> {
             InverseSensorModel::load(d)
         },
     )
+}
+
+/// [`model_or_default`] for mapping: a reference learner is refused, it is
+/// for comparison only.
+pub fn mapping_model(dir: Option<&Path>) -> Result<InverseSensorModel> {
+    let model = model_or_default(dir)?;
+    if model.metadata().reference {
+        return Err(crate::error::Error::invalid(format!(
+            "{}: a reference learner (`irmodel train --reference`) is for comparison with `irmodel evaluate` only, not for mapping",
+            model_dir(dir).display()
+        )));
+    }
+    Ok(model)
 }
 
 /// The policy of both: a folder the user gave is only loaded; the built-in

@@ -1,9 +1,11 @@
 //! A trained inverse sensor model, loaded from its folder: the local map of
-//! one IR reading in one batched forward pass (the mapping loop's per
-//! iteration call, paper Sec. 4).
+//! one IR reading in one batched call (the mapping loop's per-iteration
+//! call, paper Sec. 4), computed by the fast path ([`super::fast`]); the
+//! burn network stays available as the reference.
 
-use super::local::{features, LocalMapSpec, N_INPUTS};
-use super::network::{inference_device, predict_rows, InverseSensorNet, N_HIDDEN};
+use super::fast::{FastModel, FastNet};
+use super::local::{LocalMapSpec, N_INPUTS};
+use super::network::{inference_device, InverseSensorNet};
 use super::{ModelMetadata, METADATA_FILE, METADATA_VERSION};
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
@@ -16,11 +18,11 @@ use burn::tensor::Device;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::Path;
 
-/// A loaded model: network, local-map spec and metadata.
+/// A loaded model: network (burn, and its fast copy), metadata.
 #[derive(Debug)]
 pub struct InverseSensorModel {
     net: InverseSensorNet,
-    device: Device,
+    fast: FastModel,
     metadata: ModelMetadata,
     model_hash: String,
 }
@@ -39,18 +41,27 @@ impl InverseSensorModel {
             )));
         }
         let meta_path = dir.join(METADATA_FILE);
-        let metadata: ModelMetadata = io::read_json(&meta_path)?;
-        io::check_version(&meta_path, metadata.format_version, METADATA_VERSION)?;
-        metadata
-            .layout
-            .check()
-            .map_err(|m| Error::format(&meta_path, m))?;
-        if metadata.layout.spec() != metadata.training.spec {
-            return Err(Error::format(
-                &meta_path,
-                "`layout` and `spec` give different local maps (R or cell size)",
-            ));
-        }
+        // The version first, so that an older file is named as such rather
+        // than by its first missing field.
+        let value: serde_json::Value = io::read_json(&meta_path)?;
+        let found = value.get("format_version").and_then(|v| v.as_u64());
+        io::check_version(
+            &meta_path,
+            found.map_or(0, |v| u32::try_from(v).unwrap_or(u32::MAX)),
+            METADATA_VERSION,
+        )
+        .map_err(|e| match e {
+            Error::Format { path, message } => Error::Format {
+                path,
+                message: format!(
+                    "{message}: retrain the model with this irmodel (`irmodel train`)"
+                ),
+            },
+            e => e,
+        })?;
+        let metadata: ModelMetadata =
+            serde_json::from_value(value).map_err(|e| Error::format(&meta_path, e.to_string()))?;
+        metadata.check().map_err(|m| Error::format(&meta_path, m))?;
         let name = &metadata.model_file;
         if name.is_empty() || name.contains(['/', '\\']) || name.starts_with('.') {
             return Err(Error::format(
@@ -67,52 +78,69 @@ impl InverseSensorModel {
                 format!("SHA-256 {model_hash} does not match metadata.json: the file is corrupted or belongs to another model"),
             ));
         }
-        if metadata.layout_sha256 != super::layout_sha256(&model_hash, &metadata.layout) {
+        if metadata.layout_sha256
+            != super::layout_sha256(&model_hash, &metadata.layout, &metadata.hidden_layers)
+        {
             return Err(Error::format(
                 &meta_path,
-                "`layout_sha256` does not match the layout and the weights: the layout (R, cell size or inputs) was changed after training",
+                "`layout_sha256` does not match the layout, the hidden layers and the weights: the layout (R, cell size, inputs or their scaling) or the architecture was changed after training",
             ));
         }
         let device = inference_device();
-        let net = decode_net(&model_path, bytes, &device)?;
+        let hidden = metadata.hidden_layers();
+        let net = decode_net(&model_path, bytes, &hidden, &device)?;
         let shapes = net.weight_shapes();
-        if shapes != [[N_INPUTS, N_HIDDEN], [N_HIDDEN, 1]] {
+        let sizes: Vec<usize> = std::iter::once(N_INPUTS)
+            .chain(hidden.iter().copied())
+            .chain(std::iter::once(1))
+            .collect();
+        let expected: Vec<[usize; 2]> = sizes.windows(2).map(|w| [w[0], w[1]]).collect();
+        if shapes != expected {
             return Err(Error::format(
                 &model_path,
-                format!("weight shapes {shapes:?}, expected a 12-10-1 network [[12, 10], [10, 1]]"),
+                format!(
+                    "weight shapes {shapes:?}, expected {expected:?} for the {} network metadata.json describes",
+                    sizes.iter().map(|s| s.to_string()).collect::<Vec<_>>().join("-")
+                ),
             ));
         }
-        Ok(InverseSensorModel {
-            net,
-            device,
-            metadata,
-            model_hash,
-        })
+        Ok(Self::from_trained(net, metadata).with_hash(model_hash))
     }
 
     /// Wraps a freshly trained network (no folder needed).
     pub fn from_trained(net: InverseSensorNet, metadata: ModelMetadata) -> Self {
-        let device = inference_device();
+        let net = net.to_device(&inference_device());
+        let fast = FastModel {
+            net: FastNet::from_net(&net),
+            spec: metadata.layout.spec(),
+            scaling: metadata.layout.scaling,
+        };
         InverseSensorModel {
-            net: net.to_device(&device),
-            device,
+            net,
+            fast,
             model_hash: metadata.model_sha256.clone(),
             metadata,
         }
     }
 
+    fn with_hash(mut self, hash: String) -> Self {
+        self.model_hash = hash;
+        self
+    }
+
     /// P(occupied) of each cell (robot frame, metres) for reading `ir`, in
-    /// one batched forward pass.
+    /// one batched call of the fast path.
     pub fn predict(&self, ir: &IrReading, cells: &[Vec2]) -> Vec<f64> {
-        let spec = self.spec();
-        let mut rows = Vec::with_capacity(cells.len() * N_INPUTS);
-        for c in cells {
-            rows.extend_from_slice(&features(ir, *c, &spec));
-        }
-        predict_rows(&self.net, rows, &self.device)
+        self.fast
+            .predict(ir, cells)
             .into_iter()
             .map(f64::from)
             .collect()
+    }
+
+    /// The fast path (weights, local map and input scaling).
+    pub fn fast(&self) -> &FastModel {
+        &self.fast
     }
 
     /// The local map's cells and their P(occupied) for reading `ir`.
@@ -156,14 +184,19 @@ pub fn local_maps_csv(cells: &[Vec2], maps: &[Vec<f64>]) -> String {
 
 /// Decodes a burnpack file's `bytes` into the network, refusing anything
 /// but exactly the bytes burn writes for it (trailing data included).
-fn decode_net(path: &Path, bytes: Vec<u8>, device: &Device) -> Result<InverseSensorNet> {
+fn decode_net(
+    path: &Path,
+    bytes: Vec<u8>,
+    hidden: &[usize],
+    device: &Device,
+) -> Result<InverseSensorNet> {
     let len = bytes.len();
     let bad = |e: String| Error::format(path, format!("not a valid burn model file: {e}"));
     // burn returns errors for malformed files; the guard keeps any panic
     // on unforeseen input from escaping as a crash.
     let loaded = catch_unwind(AssertUnwindSafe(|| {
         let record = ModuleRecord::from_bytes(Bytes::from_bytes_vec(bytes))?;
-        let net = InverseSensorNet::blank(device).try_load_record(record)?;
+        let net = InverseSensorNet::blank(device, hidden).try_load_record(record)?;
         let again = net.clone().into_record().into_bytes()?.len();
         Ok::<_, burn::store::RecordError>((net, again))
     }));

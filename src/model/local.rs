@@ -7,23 +7,74 @@
 //! the body edge: the range where a surface still reads ≥ ~150 (d½ ≈
 //! 22–27 mm reads 500, λ ≈ 5–7 mm), well above the noise. With R = 70 mm
 //! (42.5 mm past the edge, where readings fall under 60) the block MSE of
-//! the 12-10-1 network plateaus near 0.04 and never reaches the paper's
-//! 0.03; with R = 60 mm it reaches it (see `train`'s docs). R = 70 mm
-//! remains available through [`LocalMapSpec`].
+//! the 12-10-1 network (with the Cartesian inputs of layout version 1)
+//! plateaus near 0.04 and never reaches the paper's 0.03; with R = 60 mm it
+//! reaches it. R = 70 mm remains available through [`LocalMapSpec`].
 //!
-//! Inputs, in order: the 8 readings scaled r/1023, then the cell's x/R, y/R,
-//! ρ/R and bearing/π (ρ, bearing: polar coordinates of the cell centre in
-//! the robot frame, bearing in (−π, π], 0 straight ahead).
+//! Inputs, in order: the 8 readings scaled by the model's [`InputScaling`]
+//! (r/1023, or ln(1 + r)/ln(1024)), then the cell's cos and sin of the
+//! bearing, ρ/R and bearing/π (ρ, bearing: polar coordinates of the cell
+//! centre in the robot frame, bearing in (−π, π], 0 straight ahead). Every
+//! input lies in [−1, 1].
 
 use crate::geometry::Vec2;
 use crate::khepera::{IrReading, IR_MAX, N_SENSORS};
 use serde::{Deserialize, Serialize};
 
-/// Number of network inputs: 8 readings + 4 position features.
-pub const N_INPUTS: usize = N_SENSORS + 4;
+/// Number of position features of a cell.
+pub const N_POSITION: usize = 4;
 
-/// Version of the feature layout; bump when the inputs change meaning.
-pub const LAYOUT_VERSION: u32 = 1;
+/// Number of network inputs: 8 readings + 4 position features.
+pub const N_INPUTS: usize = N_SENSORS + N_POSITION;
+
+/// How the 8 raw readings (0–1023) become network inputs in [0, 1].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InputScaling {
+    /// r / 1023: proportional to the reflected light.
+    #[default]
+    Linear,
+    /// ln(1 + r) / ln(1024). A reading falls off roughly as
+    /// exp(−d/λ) with the distance d, so its log is close to linear in d,
+    /// and the weak readings from 25–45 mm, where most of the local map's
+    /// surfaces are, are spread out instead of squeezed near 0.
+    Log,
+}
+
+impl InputScaling {
+    /// The scaled input of one raw reading.
+    pub fn apply(self, r: u16) -> f32 {
+        match self {
+            InputScaling::Linear => f32::from(r) / f32::from(IR_MAX),
+            InputScaling::Log => {
+                ((f64::from(r) + 1.0).ln() / (f64::from(IR_MAX) + 1.0).ln()) as f32
+            }
+        }
+    }
+
+    /// How it is written in a model's [`FeatureLayout`].
+    pub fn describe(self) -> String {
+        match self {
+            InputScaling::Linear => format!("reading / {IR_MAX}"),
+            InputScaling::Log => format!("ln(1 + reading) / ln({})", u32::from(IR_MAX) + 1),
+        }
+    }
+
+    /// Parses `linear` or `log`.
+    pub fn parse(s: &str) -> crate::Result<Self> {
+        match s {
+            "linear" => Ok(InputScaling::Linear),
+            "log" => Ok(InputScaling::Log),
+            _ => Err(crate::Error::invalid(format!(
+                "input scaling `{s}`: expected `linear` or `log`"
+            ))),
+        }
+    }
+}
+
+/// Version of the feature layout; bump when the inputs change meaning
+/// (2: the cell's direction as cos, sin of the bearing instead of x/R, y/R).
+pub const LAYOUT_VERSION: u32 = 2;
 
 /// The disc of cells the network maps around the robot.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -86,31 +137,45 @@ impl LocalMapSpec {
     }
 }
 
-/// The 4 position features of a cell: x/R, y/R, ρ/R, bearing/π.
-pub fn position_features(p: Vec2, spec: &LocalMapSpec) -> [f32; 4] {
-    let r = spec.radius_m;
-    let bearing = if p.x == 0.0 && p.y == 0.0 {
-        0.0
+/// The 4 position features of a cell in polar form: the direction
+/// (cos, sin of the bearing), ρ/R and bearing/π; the direction of the
+/// centre cell (ρ = 0) is taken as (0, 0) and its bearing as 0.
+///
+/// Direction and range apart, one hidden unit can say "beyond distance
+/// d(r) in the direction of the sensor reading r": the shape of an IR
+/// inverse sensor model. With Cartesian x/R, y/R in place of cos, sin the
+/// 12-10-1's block MSE hovers at 0.030–0.032 and reaching the paper's 0.03
+/// takes 200k–1.2M steps depending on the seed; with these, 140k–240k for
+/// seeds 1–10 (see the README).
+pub fn position_features(p: Vec2, spec: &LocalMapSpec) -> [f32; N_POSITION] {
+    let rho = p.norm();
+    let (cos, sin, bearing) = if rho == 0.0 {
+        (0.0, 0.0, 0.0)
     } else {
-        p.y.atan2(p.x)
+        (p.x / rho, p.y / rho, p.y.atan2(p.x))
     };
     [
-        (p.x / r) as f32,
-        (p.y / r) as f32,
-        (p.norm() / r) as f32,
+        cos as f32,
+        sin as f32,
+        (rho / spec.radius_m) as f32,
         (bearing / std::f64::consts::PI) as f32,
     ]
 }
 
-/// The 8 reading features: r/1023.
-pub fn reading_features(ir: &IrReading) -> [f32; N_SENSORS] {
-    ir.map(|r| f32::from(r) / f32::from(IR_MAX))
+/// The 8 reading features.
+pub fn reading_features(ir: &IrReading, scaling: InputScaling) -> [f32; N_SENSORS] {
+    ir.map(|r| scaling.apply(r))
 }
 
 /// All 12 inputs for reading `ir` and cell `p` (robot frame).
-pub fn features(ir: &IrReading, p: Vec2, spec: &LocalMapSpec) -> [f32; N_INPUTS] {
+pub fn features(
+    ir: &IrReading,
+    p: Vec2,
+    spec: &LocalMapSpec,
+    scaling: InputScaling,
+) -> [f32; N_INPUTS] {
     let mut out = [0f32; N_INPUTS];
-    out[..N_SENSORS].copy_from_slice(&reading_features(ir));
+    out[..N_SENSORS].copy_from_slice(&reading_features(ir, scaling));
     out[N_SENSORS..].copy_from_slice(&position_features(p, spec));
     out
 }
@@ -127,6 +192,9 @@ pub struct InputFeature {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FeatureLayout {
     pub version: u32,
+    /// The reading scaling (absent in files from before it was a choice: linear).
+    #[serde(default)]
+    pub scaling: InputScaling,
     pub inputs: Vec<InputFeature>,
     /// R (m).
     pub radius_m: f64,
@@ -137,17 +205,23 @@ pub struct FeatureLayout {
 }
 
 impl FeatureLayout {
-    /// The layout [`features`] produces for `spec`.
-    pub fn for_spec(spec: &LocalMapSpec) -> Self {
+    /// The layout [`features`] produces for `spec` and `scaling`.
+    pub fn for_spec(spec: &LocalMapSpec, scaling: InputScaling) -> Self {
         let mut inputs: Vec<InputFeature> = (0..N_SENSORS)
             .map(|i| InputFeature {
                 name: format!("ir{i}"),
-                scaling: format!("reading / {IR_MAX}"),
+                scaling: scaling.describe(),
             })
             .collect();
         for (name, scaling) in [
-            ("x", "x / R (robot frame, forward)"),
-            ("y", "y / R (robot frame, left)"),
+            (
+                "cos_bearing",
+                "x / rho (robot frame, x forward; 0 at the centre)",
+            ),
+            (
+                "sin_bearing",
+                "y / rho (robot frame, y left; 0 at the centre)",
+            ),
             ("rho", "distance from the robot centre / R"),
             ("bearing", "atan2(y, x) / pi"),
         ] {
@@ -158,6 +232,7 @@ impl FeatureLayout {
         }
         FeatureLayout {
             version: LAYOUT_VERSION,
+            scaling,
             inputs,
             radius_m: spec.radius_m,
             cell_m: spec.cell_m,
@@ -178,7 +253,7 @@ impl FeatureLayout {
     pub fn check(&self) -> std::result::Result<(), String> {
         let spec = self.spec();
         spec.validate().map_err(|e| e.to_string())?;
-        let expected = FeatureLayout::for_spec(&spec);
+        let expected = FeatureLayout::for_spec(&spec, self.scaling);
         if self.version != expected.version {
             return Err(format!(
                 "feature layout version {} is not supported (expected {})",
@@ -235,24 +310,47 @@ mod tests {
     #[test]
     fn features_are_scaled() {
         let spec = LocalMapSpec::default();
-        let f = features(&[1023, 0, 0, 0, 0, 0, 0, 0], Vec2::new(0.0, 0.030), &spec);
+        let f = features(
+            &[1023, 0, 0, 0, 0, 0, 0, 0],
+            Vec2::new(0.0, 0.030),
+            &spec,
+            InputScaling::Linear,
+        );
         assert_eq!(f[0], 1.0);
         assert_eq!(f[1], 0.0);
+        // The cell (0, 30 mm) lies to the left: cos 0, sin 1, ρ/R 1/2, bearing/π 1/2.
         assert!((f[8] - 0.0).abs() < 1e-7);
-        assert!((f[9] - 0.5).abs() < 1e-6);
+        assert!((f[9] - 1.0).abs() < 1e-6);
         assert!((f[10] - 0.5).abs() < 1e-6);
         assert!((f[11] - 0.5).abs() < 1e-6);
+        let centre = position_features(Vec2::new(0.0, 0.0), &spec);
+        assert_eq!(centre, [0.0; 4]);
+        let behind = position_features(Vec2::new(-0.03, -0.03), &spec);
+        assert!((behind[0] + std::f32::consts::FRAC_1_SQRT_2).abs() < 1e-6);
+        assert!((behind[3] + 0.75).abs() < 1e-6);
+        let log = |r| InputScaling::Log.apply(r);
+        assert_eq!((log(0), log(1023)), (0.0, 1.0));
+        assert!((log(31) - 0.5).abs() < 1e-6, "ln 32 / ln 1024 = 1/2");
     }
 
     #[test]
     fn layout_check_names_the_difference() {
-        let mut l = FeatureLayout::for_spec(&LocalMapSpec::default());
+        let mut l = FeatureLayout::for_spec(&LocalMapSpec::default(), InputScaling::Linear);
         assert!(l.check().is_ok());
         l.inputs[9].scaling = "y / 1".into();
         let e = l.check().unwrap_err();
         assert!(e.contains("input 9"), "{e}");
-        let mut l = FeatureLayout::for_spec(&LocalMapSpec::default());
+        let mut l = FeatureLayout::for_spec(&LocalMapSpec::default(), InputScaling::Linear);
         l.inputs.pop();
         assert!(l.check().unwrap_err().contains("11 inputs"));
+        // A log-scaled layout that claims to be linear (or the reverse) is refused.
+        let mut l = FeatureLayout::for_spec(&LocalMapSpec::default(), InputScaling::Log);
+        assert!(l.check().is_ok());
+        l.scaling = InputScaling::Linear;
+        let e = l.check().unwrap_err();
+        assert!(
+            e.contains("input 0") && e.contains("ln(1 + reading)"),
+            "{e}"
+        );
     }
 }

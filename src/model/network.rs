@@ -1,25 +1,40 @@
-//! The 12-10-1 multilayer perceptron of the paper's Sec. 4: the 12 inputs of
-//! [`super::local::features`], 10 sigmoid hidden units, one sigmoid output
-//! read as P(cell occupied).
+//! The multilayer perceptron of the paper's Sec. 4: the 12 inputs of
+//! [`super::local::features`], sigmoid hidden units (the paper: one layer
+//! of 10), one sigmoid output read as P(cell occupied). The reference
+//! learner ([`super::reference`]) uses the same module with more layers.
 
 #![allow(deprecated)] // burn 0.22 deprecates the NdArray device, the backend this crate enables.
 
 use super::local::N_INPUTS;
 use burn::module::{ModuleMapper, Param, ParamId};
-use burn::nn::{Linear, LinearConfig, Sigmoid};
+use burn::nn::{Initializer, Linear, LinearConfig, Sigmoid};
 use burn::prelude::*;
 use std::sync::Mutex;
 
-/// Hidden units.
+/// Hidden units of the paper's network (12-10-1).
 pub const N_HIDDEN: usize = 10;
 
-/// The architecture, as recorded in a model's metadata.
-pub const ARCHITECTURE: &str = "12-10-1 MLP, sigmoid hidden and output (burn Linear)";
+/// The architecture of a network with these hidden layers, as recorded in a
+/// model's metadata, e.g. "12-10-1 MLP, sigmoid hidden and output (burn Linear)".
+pub fn architecture(hidden: &[usize]) -> String {
+    let sizes: Vec<String> = std::iter::once(N_INPUTS)
+        .chain(hidden.iter().copied())
+        .chain(std::iter::once(1))
+        .map(|n| n.to_string())
+        .collect();
+    format!(
+        "{} MLP, sigmoid hidden and output (burn Linear)",
+        sizes.join("-")
+    )
+}
 
-/// The network.
+/// The network: a first hidden layer, optional further hidden layers
+/// (`deep`, empty for the paper's 12-H-1, so its file keeps the names
+/// `hidden` and `output`), and the output unit.
 #[derive(Module, Debug)]
 pub struct InverseSensorNet {
     hidden: Linear,
+    deep: Vec<Linear>,
     output: Linear,
     activation: Sigmoid,
 }
@@ -29,50 +44,89 @@ pub struct InverseSensorNet {
 /// (e.g. parallel tests) cannot interleave their draws.
 static INIT_LOCK: Mutex<()> = Mutex::new(());
 
+/// Glorot (Xavier) uniform initial weights, U(±√(6 / (fan_in + fan_out))),
+/// the scale suited to sigmoid units; biases start at 0.
+fn layer(d_input: usize, d_output: usize, device: &Device) -> Linear {
+    let mut l = LinearConfig::new(d_input, d_output)
+        .with_initializer(Initializer::XavierUniform { gain: 1.0 })
+        .init(device);
+    l.bias = l.bias.map(|b| b.map(|t| t.zeros_like()));
+    l
+}
+
 impl InverseSensorNet {
-    /// A network with burn's default (Kaiming-uniform) initial weights,
-    /// drawn after `device.seed(seed)`.
-    pub fn init(device: &Device, seed: u64) -> Self {
-        let _guard = INIT_LOCK.lock().unwrap_or_else(|e| e.into_inner());
-        device.seed(seed);
+    fn build(device: &Device, hidden: &[usize]) -> Self {
+        assert!(!hidden.is_empty() && hidden.iter().all(|h| *h > 0));
+        let deep = hidden
+            .windows(2)
+            .map(|w| layer(w[0], w[1], device))
+            .collect();
         InverseSensorNet {
-            hidden: LinearConfig::new(N_INPUTS, N_HIDDEN).init(device),
-            output: LinearConfig::new(N_HIDDEN, 1).init(device),
+            hidden: layer(N_INPUTS, hidden[0], device),
+            deep,
+            output: layer(hidden[hidden.len() - 1], 1, device),
             activation: Sigmoid::new(),
         }
     }
 
-    /// A network to load saved weights into (its initial draws are discarded).
-    pub fn blank(device: &Device) -> Self {
+    /// A network with hidden layers of `hidden` units (`[10]`: the paper's)
+    /// and Glorot-uniform initial weights drawn after `device.seed(seed)`.
+    /// Every size must be at least 1 (checked by the configs).
+    pub fn init(device: &Device, seed: u64, hidden: &[usize]) -> Self {
         let _guard = INIT_LOCK.lock().unwrap_or_else(|e| e.into_inner());
-        InverseSensorNet {
-            hidden: LinearConfig::new(N_INPUTS, N_HIDDEN).init(device),
-            output: LinearConfig::new(N_HIDDEN, 1).init(device),
-            activation: Sigmoid::new(),
-        }
+        device.seed(seed);
+        Self::build(device, hidden)
+    }
+
+    /// A network to load saved weights into (its initial draws are discarded).
+    pub fn blank(device: &Device, hidden: &[usize]) -> Self {
+        let _guard = INIT_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+        Self::build(device, hidden)
+    }
+
+    fn layers(&self) -> impl Iterator<Item = &Linear> {
+        std::iter::once(&self.hidden)
+            .chain(&self.deep)
+            .chain(std::iter::once(&self.output))
     }
 
     /// `[batch, 12]` inputs → `[batch, 1]` occupancy probabilities.
     pub fn forward(&self, input: Tensor<2>) -> Tensor<2> {
-        let h = self.activation.forward(self.hidden.forward(input));
+        let mut h = self.activation.forward(self.hidden.forward(input));
+        for l in &self.deep {
+            h = self.activation.forward(l.forward(h));
+        }
         self.activation.forward(self.output.forward(h))
     }
 
-    /// Shapes of the weight matrices, `[[12, 10], [10, 1]]` for a sound model.
-    pub fn weight_shapes(&self) -> [[usize; 2]; 2] {
-        [self.hidden.weight.dims(), self.output.weight.dims()]
+    /// Shapes `[d_input, d_output]` of the weight matrices, input layer first:
+    /// `[[12, 10], [10, 1]]` for the paper's network.
+    pub fn weight_shapes(&self) -> Vec<[usize; 2]> {
+        self.layers().map(|l| l.weight.dims()).collect()
     }
 
-    /// All parameters flattened (hidden weight, hidden bias, output weight,
-    /// output bias), for determinism checks.
+    /// Each layer's weights (`[d_input, d_output]`, row-major) and biases
+    /// (zeros if the layer has none), input layer first.
+    pub fn dense_layers(&self) -> Vec<(Vec<f32>, Vec<f32>)> {
+        let values = |t: Tensor<2>| t.into_data().to_vec::<f32>().unwrap_or_default();
+        self.layers()
+            .map(|l| {
+                let [_, d_out] = l.weight.dims();
+                let bias = match &l.bias {
+                    Some(b) => b.val().into_data().to_vec::<f32>().unwrap_or_default(),
+                    None => vec![0.0; d_out],
+                };
+                (values(l.weight.val()), bias)
+            })
+            .collect()
+    }
+
+    /// All parameters flattened (weights layer by layer, then biases), for
+    /// determinism checks.
     pub fn parameters(&self) -> Vec<f32> {
-        let mut out = Vec::new();
-        for t in [self.hidden.weight.val(), self.output.weight.val()] {
-            out.extend(t.into_data().to_vec::<f32>().unwrap_or_default());
-        }
-        for b in [&self.hidden.bias, &self.output.bias].into_iter().flatten() {
-            out.extend(b.val().into_data().to_vec::<f32>().unwrap_or_default());
-        }
+        let layers = self.dense_layers();
+        let mut out: Vec<f32> = layers.iter().flat_map(|l| l.0.iter().copied()).collect();
+        out.extend(layers.iter().flat_map(|l| l.1.iter().copied()));
         out
     }
 }
@@ -114,7 +168,8 @@ pub fn training_device() -> Device {
 }
 
 /// Runs the network on `rows` (each [`N_INPUTS`] long, row-major) in one
-/// batched forward pass and returns one probability per row.
+/// batched burn forward pass and returns one probability per row. The
+/// reference the fast path ([`super::fast`]) is tested against.
 pub fn predict_rows(net: &InverseSensorNet, rows: Vec<f32>, device: &Device) -> Vec<f32> {
     let n = rows.len() / N_INPUTS;
     if n == 0 {

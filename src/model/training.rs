@@ -18,23 +18,24 @@
 
 #![allow(deprecated)] // burn 0.22 deprecates the NdArray device, the backend this crate enables.
 
-use super::local::{position_features, reading_features, LocalMapSpec, N_INPUTS};
-use super::network::{predict_rows, training_device, InverseSensorNet};
+use super::evaluate::Report;
+use super::fast::{FastModel, FastNet};
+use super::local::{InputScaling, LocalMapSpec, N_INPUTS};
+use super::network::{training_device, InverseSensorNet, N_HIDDEN};
+use super::samples::{block_mse, split, Samples};
 use super::{DatasetInfo, ModelMetadata, CURVE_CSV, METADATA_FILE, MODEL_FILE};
 use crate::arena::Arena;
 use crate::dataset::Dataset;
 use crate::error::{Error, Result};
-use crate::geometry::Vec2;
 use crate::io;
-use crate::khepera::N_SENSORS;
 use crate::progress::Progress;
 use crate::rng::{rng_for, stream};
+use burn::lr_scheduler::constant::ConstantLr;
+use burn::lr_scheduler::linear::LinearLrSchedulerConfig;
+use burn::lr_scheduler::module_lr_scheduler::ModuleLrScheduler;
 use burn::optim::momentum::MomentumConfig;
 use burn::optim::{GradientsParams, SgdConfig};
 use burn::prelude::*;
-use rand::seq::SliceRandom;
-use rand::Rng;
-use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
@@ -44,8 +45,22 @@ use std::time::Instant;
 pub struct TrainConfig {
     /// The local map (R, cell size).
     pub spec: LocalMapSpec,
-    /// SGD learning rate (per sample, on the squared error (T − O)²). Default 0.2.
+    /// Hidden units of the 12-H-1 network. Default 10 (the paper's).
+    #[serde(default = "paper_hidden")]
+    pub hidden: usize,
+    /// How the readings are scaled into inputs.
+    #[serde(default)]
+    pub scaling: InputScaling,
+    /// SGD learning rate of the first step (per sample, on the squared
+    /// error (T − O)²). Default 0.2.
     pub learning_rate: f64,
+    /// The learning rate falls linearly from `learning_rate` to
+    /// `final_learning_rate` over the first `lr_decay_steps` steps, then
+    /// stays there (burn's linear scheduler; equal rates: constant).
+    /// Default 0.02 over 400 000 steps: with the constant 0.2, seeds 11–20
+    /// needed up to 500k steps to reach the target, with the decay 320k.
+    pub final_learning_rate: f64,
+    pub lr_decay_steps: usize,
     /// Classical momentum (no dampening); 0 turns it off. Default 0.5.
     pub momentum: f64,
     /// D: steps between MSE measurements, and the size of each measured block. Default
@@ -63,11 +78,19 @@ pub struct TrainConfig {
     pub validation_fraction: f64,
 }
 
+fn paper_hidden() -> usize {
+    N_HIDDEN
+}
+
 impl Default for TrainConfig {
     fn default() -> Self {
         TrainConfig {
             spec: LocalMapSpec::default(),
+            hidden: N_HIDDEN,
+            scaling: InputScaling::Linear,
             learning_rate: 0.2,
+            final_learning_rate: 0.02,
+            lr_decay_steps: 400_000,
             momentum: 0.5,
             block: 20_000,
             target_mse: 0.03,
@@ -92,6 +115,30 @@ impl TrainConfig {
                 self.learning_rate.to_string(),
             );
         }
+        if self.final_learning_rate != self.learning_rate {
+            let f = self.final_learning_rate;
+            if !(f.is_finite() && f >= 0.0 && f < self.learning_rate && self.learning_rate <= 1.0) {
+                return bad(
+                    "final_learning_rate",
+                    "must be in [0, learning_rate] (a falling rate needs learning_rate ≤ 1)",
+                    f.to_string(),
+                );
+            }
+            if self.lr_decay_steps == 0 {
+                return bad(
+                    "lr_decay_steps",
+                    "must be at least 1 when final_learning_rate differs from learning_rate",
+                    "0".into(),
+                );
+            }
+        }
+        if self.hidden == 0 || self.hidden > MAX_HIDDEN {
+            return bad(
+                "hidden",
+                &format!("must be in 1..={MAX_HIDDEN}"),
+                self.hidden.to_string(),
+            );
+        }
         if !(self.momentum.is_finite() && (0.0..1.0).contains(&self.momentum)) {
             return bad("momentum", "must be in [0, 1)", self.momentum.to_string());
         }
@@ -114,27 +161,26 @@ impl TrainConfig {
         }
         Ok(())
     }
+
+    /// The learning rate of each step: falling linearly to
+    /// `final_learning_rate` over `lr_decay_steps` (burn's linear
+    /// scheduler), or constant when the two rates are equal.
+    fn schedule(&self) -> Result<ModuleLrScheduler> {
+        if self.final_learning_rate == self.learning_rate {
+            return Ok(ModuleLrScheduler::new(ConstantLr::from(self.learning_rate)));
+        }
+        LinearLrSchedulerConfig::new(
+            self.learning_rate,
+            self.final_learning_rate,
+            self.lr_decay_steps,
+        )
+        .init()
+        .map_err(|e| Error::invalid(format!("learning-rate schedule: {e}")))
+    }
 }
 
-/// Metrics on every cell of every held-out pose.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ValidationMetrics {
-    /// Held-out dataset points (all rotations of each).
-    pub points: usize,
-    /// Cells evaluated (poses × local-map cells).
-    pub cells: usize,
-    /// Mean (T − O)². For 0/1 targets this is also the Brier score.
-    pub mse: f64,
-    /// Brier score over the occupied cells only, and over the free cells only.
-    pub brier_occupied: f64,
-    pub brier_free: f64,
-    /// Mean binary cross-entropy −[T ln O + (1 − T) ln(1 − O)] (nats; O clamped to [1e-7, 1 − 1e-7]).
-    pub cross_entropy: f64,
-    /// Fraction of cells with (O ≥ 0.5) = T.
-    pub accuracy: f64,
-    /// Fraction of occupied cells.
-    pub occupied_fraction: f64,
-}
+/// Largest accepted hidden layer.
+pub const MAX_HIDDEN: usize = 4096;
 
 /// The result of a training run.
 #[derive(Debug)]
@@ -148,208 +194,94 @@ pub struct TrainOutcome {
     pub reached_target: bool,
     pub seconds: f64,
     pub steps_per_second: f64,
-    /// None when no point was held out.
-    pub validation: Option<ValidationMetrics>,
+    /// Scores on every cell of every held-out pose; None when no point was held out.
+    pub validation: Option<Report>,
     /// Ids of the held-out points.
     pub validation_points: Vec<usize>,
     pub config: TrainConfig,
+    /// Units of each hidden layer (`[config.hidden]` for online training).
+    pub hidden_layers: Vec<usize>,
+    /// Set for a reference run ([`super::reference`]).
+    pub reference: Option<super::reference::ReferenceConfig>,
     pub dataset: DatasetInfo,
 }
 
 impl TrainOutcome {
     /// A few lines describing the run.
     pub fn summary(&self) -> String {
-        let mut s = format!(
-            "{} steps in {:.1} s ({:.0} steps/s); final block MSE {:.4} ({} the target {})\n",
-            self.steps,
-            self.seconds,
-            self.steps_per_second,
-            self.final_block_mse,
-            if self.reached_target {
-                "reached"
-            } else {
-                "did NOT reach"
-            },
-            self.config.target_mse
-        );
+        let mut s = match &self.reference {
+            Some(r) => format!(
+                "reference {}: {} Adam steps of {} samples in {:.1} s; final block MSE {:.4}\n",
+                super::network::architecture(&self.hidden_layers),
+                self.steps,
+                r.batch,
+                self.seconds,
+                self.final_block_mse
+            ),
+            None => format!(
+                "{} steps in {:.1} s ({:.0} steps/s); final block MSE {:.4} ({} the target {})\n",
+                self.steps,
+                self.seconds,
+                self.steps_per_second,
+                self.final_block_mse,
+                if self.reached_target {
+                    "reached"
+                } else {
+                    "did NOT reach"
+                },
+                self.config.target_mse
+            ),
+        };
         if let Some(v) = &self.validation {
             s.push_str(&format!(
-                "validation ({} points, {} cells): MSE = Brier {:.4} (occupied {:.4}, free {:.4}), cross-entropy {:.4}, accuracy {:.3}\n",
-                v.points, v.cells, v.mse, v.brier_occupied, v.brier_free, v.cross_entropy, v.accuracy
+                "validation on {} held-out points: {}",
+                self.validation_points.len(),
+                v.summary()
             ));
         }
         s
     }
 }
 
-/// The training data: per-sample reading features, per-cell position
-/// features, and the world positions that give the targets.
-struct Samples<'a> {
-    arena: &'a Arena,
-    dataset: &'a Dataset,
-    readings: Vec<[f32; N_SENSORS]>,
-    cells: Vec<Vec2>,
-    cell_features: Vec<[f32; 4]>,
-}
-
-impl Samples<'_> {
-    /// Appends the 12 inputs of (sample `s`, cell `c`) to `row`; returns the target.
-    fn push(&self, s: usize, c: usize, row: &mut Vec<f32>) -> f32 {
-        row.extend_from_slice(&self.readings[s]);
-        row.extend_from_slice(&self.cell_features[c]);
-        let world = self.dataset.samples[s].pose.to_world(self.cells[c]);
-        if self.arena.is_occupied(world) {
-            1.0
-        } else {
-            0.0
-        }
-    }
-
-    /// A random (sample of `pool`, cell) pair.
-    fn draw(&self, pool: &[usize], rng: &mut ChaCha8Rng) -> (usize, usize) {
-        (
-            pool[rng.random_range(0..pool.len())],
-            rng.random_range(0..self.cells.len()),
-        )
-    }
-}
-
-/// Splits the dataset's points: returns (training sample indices,
-/// validation sample indices, validation point ids).
-fn split(dataset: &Dataset, config: &TrainConfig) -> (Vec<usize>, Vec<usize>, Vec<usize>) {
-    let mut points: Vec<usize> = dataset.samples.iter().map(|s| s.point).collect();
-    points.sort_unstable();
-    points.dedup();
-    let n = points.len();
-    let mut n_val = (config.validation_fraction * n as f64).round() as usize;
-    if config.validation_fraction > 0.0 && n > 1 {
-        n_val = n_val.max(1);
-    }
-    n_val = n_val.min(n.saturating_sub(1));
-    points.shuffle(&mut rng_for(config.seed, stream::TRAIN_SPLIT));
-    let mut held: Vec<usize> = points[..n_val].to_vec();
-    held.sort_unstable();
-    let (mut train, mut val) = (Vec::new(), Vec::new());
-    for (i, s) in dataset.samples.iter().enumerate() {
-        if held.binary_search(&s.point).is_ok() {
-            val.push(i);
-        } else {
-            train.push(i);
-        }
-    }
-    (train, val, held)
-}
-
-/// MSE of `model` over `block` fresh random samples (one batched forward pass).
-fn block_mse(
-    model: &InverseSensorNet,
-    data: &Samples,
-    pool: &[usize],
-    block: usize,
-    rng: &mut ChaCha8Rng,
-    device: &Device,
-) -> f64 {
-    let mut rows = Vec::with_capacity(block * N_INPUTS);
-    let mut targets = Vec::with_capacity(block);
-    for _ in 0..block {
-        let (s, c) = data.draw(pool, rng);
-        targets.push(data.push(s, c, &mut rows));
-    }
-    let out = predict_rows(model, rows, device);
-    out.iter()
-        .zip(&targets)
-        .map(|(o, t)| f64::from(o - t).powi(2))
-        .sum::<f64>()
-        / block as f64
-}
-
-/// Validation metrics over every cell of every sample in `pool`.
-fn validation_metrics(
-    model: &InverseSensorNet,
-    data: &Samples,
-    pool: &[usize],
-    points: usize,
-    device: &Device,
-) -> ValidationMetrics {
-    let (mut n, mut se, mut ce, mut correct) = (0usize, 0f64, 0f64, 0usize);
-    let (mut n_occ, mut se_occ, mut se_free) = (0usize, 0f64, 0f64);
-    let chunk_samples = (8192 / data.cells.len()).max(1);
-    for chunk in pool.chunks(chunk_samples) {
-        let mut rows = Vec::with_capacity(chunk.len() * data.cells.len() * N_INPUTS);
-        let mut targets = Vec::with_capacity(chunk.len() * data.cells.len());
-        for &s in chunk {
-            for c in 0..data.cells.len() {
-                targets.push(data.push(s, c, &mut rows));
-            }
-        }
-        let out = predict_rows(model, rows, device);
-        for (o, t) in out.iter().zip(&targets) {
-            let (o, t) = (f64::from(*o), f64::from(*t));
-            let e = (t - o).powi(2);
-            let oc = o.clamp(1e-7, 1.0 - 1e-7);
-            n += 1;
-            se += e;
-            ce -= t * oc.ln() + (1.0 - t) * (1.0 - oc).ln();
-            correct += usize::from((o >= 0.5) == (t >= 0.5));
-            if t >= 0.5 {
-                n_occ += 1;
-                se_occ += e;
-            } else {
-                se_free += e;
-            }
-        }
-    }
-    let div = |a: f64, b: usize| if b == 0 { 0.0 } else { a / b as f64 };
-    ValidationMetrics {
-        points,
-        cells: n,
-        mse: div(se, n),
-        brier_occupied: div(se_occ, n_occ),
-        brier_free: div(se_free, n - n_occ),
-        cross_entropy: div(ce, n),
-        accuracy: div(correct as f64, n),
-        occupied_fraction: div(n_occ as f64, n),
-    }
-}
-
-/// Trains the network on `dataset` (whose true local maps come from
-/// `arena`), reporting steps and block MSEs to `progress`.
+/// Trains the network on a single-arena `dataset` whose true local maps
+/// come from `arena`, reporting steps and block MSEs to `progress`.
 pub fn train(
     dataset: &Dataset,
     arena: &Arena,
     config: &TrainConfig,
     progress: &dyn Progress,
 ) -> Result<TrainOutcome> {
+    train_arenas(dataset, std::slice::from_ref(arena), config, progress)
+}
+
+/// Trains the network on `dataset`, each sample's true local map from its
+/// own arena (`arenas`: one per arena of the manifest, in its order).
+pub fn train_arenas(
+    dataset: &Dataset,
+    arenas: &[Arena],
+    config: &TrainConfig,
+    progress: &dyn Progress,
+) -> Result<TrainOutcome> {
     config.validate()?;
     let spec = config.spec;
-    let cells = spec.cells();
-    let data = Samples {
-        arena,
-        dataset,
-        readings: dataset
-            .samples
-            .iter()
-            .map(|s| reading_features(&s.ir))
-            .collect(),
-        cell_features: cells.iter().map(|c| position_features(*c, &spec)).collect(),
-        cells,
-    };
-    let (train_pool, val_pool, val_points) = split(dataset, config);
+    let data = Samples::new(dataset, arenas, &spec, config.scaling)?;
+    let (train_pool, val_pool, val_points) =
+        split(dataset, config.seed, config.validation_fraction);
     if train_pool.is_empty() {
         return Err(Error::invalid("the dataset has no samples to train on"));
     }
 
     let device = training_device();
-    let mut model = InverseSensorNet::init(&device, config.seed);
+    let mut model = InverseSensorNet::init(&device, config.seed, &[config.hidden]);
     let momentum = (config.momentum > 0.0).then(|| {
         MomentumConfig::new()
             .with_momentum(config.momentum)
             .with_dampening(0.0)
     });
     let mut optim = SgdConfig::new().with_momentum(momentum).init();
+    let mut schedule = config.schedule()?;
     let mut step_rng = rng_for(config.seed, stream::TRAIN_STEPS);
     let mut block_rng = rng_for(config.seed, stream::TRAIN_BLOCKS);
-    let plain = super::network::inference_device();
 
     progress.start(config.max_steps as u64, "training");
     let start = Instant::now();
@@ -365,20 +297,14 @@ pub fn train(
         let t = Tensor::<2>::from_data(TensorData::new(vec![target], [1, 1]), &device);
         let loss = (model.forward(x) - t).powi_scalar(2); // [1, 1]: one sample
         let grads = GradientsParams::from_grads(loss.backward(), &model);
-        model = optim.step(config.learning_rate, model, grads);
+        model = optim.step(schedule.step(), model, grads);
         steps += 1;
         if steps % 1000 == 0 {
             progress.advance(1000);
         }
         if steps % config.block == 0 || steps == config.max_steps {
-            let mse = block_mse(
-                &model.valid(),
-                &data,
-                &train_pool,
-                config.block,
-                &mut block_rng,
-                &plain,
-            );
+            let fast = FastNet::from_net(&model.valid());
+            let mse = block_mse(&fast, &data, &train_pool, config.block, &mut block_rng);
             curve.push((steps, mse));
             progress.message(&format!("block MSE {mse:.4}"));
             if mse <= config.target_mse {
@@ -391,8 +317,12 @@ pub fn train(
     progress.finish();
 
     let model = model.valid();
-    let validation = (!val_pool.is_empty())
-        .then(|| validation_metrics(&model, &data, &val_pool, val_points.len(), &plain));
+    let fast = FastModel {
+        net: FastNet::from_net(&model),
+        spec,
+        scaling: config.scaling,
+    };
+    let validation = (!val_pool.is_empty()).then(|| data.evaluate(&fast, &val_pool).report());
     Ok(TrainOutcome {
         model,
         final_block_mse: curve.last().map_or(f64::NAN, |c| c.1),
@@ -404,6 +334,8 @@ pub fn train(
         validation,
         validation_points: val_points,
         config: config.clone(),
+        hidden_layers: vec![config.hidden],
+        reference: None,
         dataset: DatasetInfo::of(dataset),
     })
 }

@@ -4,7 +4,7 @@
 //! heading. Panels are drawn in world orientation (north up), in mm around
 //! the robot centre; white = free, black = occupied.
 
-use super::{font, grey, render_png, Canvas};
+use super::{font, grey, render_png, Canvas, DrawResult};
 use crate::arena::Arena;
 use crate::error::{Error, Result};
 use crate::geometry::Vec2;
@@ -17,10 +17,8 @@ const PANEL_W: u32 = 260;
 const PANEL_H: u32 = 280;
 const TITLE_H: u32 = 40;
 
-type DrawResult = std::result::Result<(), Box<dyn std::error::Error>>;
-
 /// Draws one local map: `cells` (robot frame) with probabilities `p`,
-/// turned by `heading` (rad).
+/// turned by `heading` (rad); white free, black occupied.
 fn draw_panel(
     area: &Canvas,
     title: &str,
@@ -28,6 +26,21 @@ fn draw_panel(
     cells: &[Vec2],
     p: &[f64],
     heading: f64,
+) -> DrawResult {
+    draw_disc(area, title, spec, cells, p, heading, grey)
+}
+
+/// Draws values over the cells of a local map (robot frame), each cell
+/// filled with `colour(value)`, turned by `heading` (rad), with the outer
+/// circle (the local-map limit), the body outline and the heading.
+pub fn draw_disc(
+    area: &Canvas,
+    title: &str,
+    spec: &LocalMapSpec,
+    cells: &[Vec2],
+    values: &[f64],
+    heading: f64,
+    colour: impl Fn(f64) -> RGBColor,
 ) -> DrawResult {
     let r = spec.radius_m * 1000.0;
     let lim = r * 1.05;
@@ -46,7 +59,7 @@ fn draw_panel(
         .draw()?;
     let half = spec.cell_m * 500.0;
     let corners = [(-half, -half), (half, -half), (half, half), (-half, half)];
-    chart.draw_series(cells.iter().zip(p).map(|(c, v)| {
+    chart.draw_series(cells.iter().zip(values).map(|(c, v)| {
         let pts: Vec<(f64, f64)> = corners
             .iter()
             .map(|(dx, dy)| {
@@ -54,7 +67,7 @@ fn draw_panel(
                 (q.x, q.y)
             })
             .collect();
-        Polygon::new(pts, grey(*v).filled())
+        Polygon::new(pts, colour(*v).filled())
     }))?;
     let circle = |radius: f64| -> Vec<(f64, f64)> {
         (0..=96)
@@ -81,7 +94,7 @@ fn draw_panel(
 }
 
 /// Draws `n` panels on a grid of `columns`, below a title; `panel(k, area)` draws panel k.
-fn grid_png<F>(path: &Path, title: &str, n: usize, columns: usize, mut panel: F) -> Result<()>
+pub fn grid_png<F>(path: &Path, title: &str, n: usize, columns: usize, mut panel: F) -> Result<()>
 where
     F: FnMut(usize, &Canvas) -> DrawResult,
 {

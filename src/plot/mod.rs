@@ -4,6 +4,7 @@
 
 pub mod arena;
 pub mod calibration;
+pub mod evaluate;
 pub mod experiment;
 pub mod ir;
 pub mod local_maps;
