@@ -1,15 +1,18 @@
 //! `irmodel evaluate`: scores a model's local maps against labelled truth —
 //! a dataset's poses, whose true local maps come from their arenas (only
-//! the model's held-out points when the dataset is its training set) —
-//! and prints the scores beside those of a reference model when one is
-//! given or found, as text or JSON, optionally drawn to a PNG.
+//! the model's held-out points when the dataset is its training set), or
+//! sweep files (wall and cylinder rows, each row's true local map from its
+//! geometry) — and prints the scores beside those of a reference model when
+//! one is given or found, as text or JSON, optionally drawn to a PNG.
 
 use super::{model_dir, model_or_default, train::DEFAULT_REFERENCE_DIR, wrote};
+use crate::arena::Arena;
 use crate::dataset::Dataset;
 use crate::error::Result;
-use crate::model::evaluate::side_by_side;
-use crate::model::samples::{evaluate_dataset, Subset};
-use crate::model::{Evaluator, InverseSensorModel};
+use crate::model::evaluate::{side_by_side, side_by_side_overall};
+use crate::model::samples::{evaluate_dataset, evaluate_sweeps, Subset};
+use crate::model::{Evaluator, InverseSensorModel, Report};
+use crate::sweep::SweepRow;
 use clap::Args;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -20,8 +23,11 @@ pub struct EvaluateArgs {
     #[arg(long)]
     pub model: Option<PathBuf>,
     /// Dataset folder whose poses to score (true local maps from its arenas).
-    #[arg(long)]
-    pub dataset: PathBuf,
+    #[arg(long, required_unless_present = "sweeps", conflicts_with = "sweeps")]
+    pub dataset: Option<PathBuf>,
+    /// A sweep file (wall and cylinder rows, true local maps from their geometry); repeatable.
+    #[arg(long = "sweeps", value_name = "FILE.csv")]
+    pub sweeps: Vec<PathBuf>,
     /// A reference model to print beside [default: models/khepera-reference, when it exists].
     #[arg(long)]
     pub reference: Option<PathBuf>,
@@ -33,38 +39,114 @@ pub struct EvaluateArgs {
     pub png: Option<PathBuf>,
 }
 
+/// What the models are scored against.
+enum Truth {
+    Dataset {
+        dir: PathBuf,
+        data: Box<Dataset>,
+        arenas: Vec<Arena>,
+    },
+    Sweeps {
+        files: Vec<PathBuf>,
+        rows: Vec<SweepRow>,
+    },
+}
+
+impl Truth {
+    fn load(a: &EvaluateArgs) -> Result<Self> {
+        match &a.dataset {
+            Some(dir) => {
+                let data = Box::new(Dataset::load(dir)?);
+                let arenas = data.arenas(dir)?;
+                Ok(Truth::Dataset {
+                    dir: dir.clone(),
+                    data,
+                    arenas,
+                })
+            }
+            None => {
+                let mut rows = Vec::new();
+                for f in &a.sweeps {
+                    rows.extend(crate::sweep::load(f)?);
+                }
+                if rows.is_empty() {
+                    return Err(crate::error::Error::invalid(
+                        "--sweeps: the sweep files hold no rows to score",
+                    ));
+                }
+                Ok(Truth::Sweeps {
+                    files: a.sweeps.clone(),
+                    rows,
+                })
+            }
+        }
+    }
+}
+
+/// Which poses a model was scored on.
+enum Scope {
+    Dataset(Subset),
+    Sweeps { rows: usize },
+}
+
 /// One model's evaluation.
 struct Scored {
     dir: PathBuf,
     model: InverseSensorModel,
     evaluator: Evaluator,
-    subset: Subset,
+    scope: Scope,
+    /// Per sweep target: (label, rows, report); empty for a dataset.
+    by_target: Vec<(String, usize, Report)>,
 }
 
-fn score(
-    dir: PathBuf,
-    model: InverseSensorModel,
-    data: &Dataset,
-    arenas: &[crate::arena::Arena],
-) -> Result<Scored> {
-    let (evaluator, subset) = evaluate_dataset(model.fast(), model.metadata(), data, arenas)?;
+fn score(dir: PathBuf, model: InverseSensorModel, truth: &Truth) -> Result<Scored> {
+    let (evaluator, scope, by_target) = match truth {
+        Truth::Dataset { data, arenas, .. } => {
+            let (e, subset) = evaluate_dataset(model.fast(), model.metadata(), data, arenas)?;
+            (e, Scope::Dataset(subset), Vec::new())
+        }
+        Truth::Sweeps { rows, .. } => {
+            let s = evaluate_sweeps(model.fast(), rows);
+            let by_target = s
+                .by_target
+                .iter()
+                .map(|(name, n, e)| (name.clone(), *n, e.report()))
+                .collect();
+            (s.overall, Scope::Sweeps { rows: rows.len() }, by_target)
+        }
+    };
     Ok(Scored {
         dir,
         model,
         evaluator,
-        subset,
+        scope,
+        by_target,
     })
 }
 
 /// What the scores are over, in words.
-fn describe(s: &Scored, dataset: &Path) -> String {
-    match s.subset {
-        Subset::HeldOut { points } => format!(
+fn describe(s: &Scored, truth: &Truth) -> String {
+    let files = |f: &[PathBuf]| {
+        f.iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    match (&s.scope, truth) {
+        (Scope::Dataset(Subset::HeldOut { points }), Truth::Dataset { dir, .. }) => format!(
             "{}: the {points} points it held out of its training set {}",
             s.dir.display(),
-            dataset.display()
+            dir.display()
         ),
-        Subset::All => format!("{}: every pose of {}", s.dir.display(), dataset.display()),
+        (_, Truth::Dataset { dir, .. }) => {
+            format!("{}: every pose of {}", s.dir.display(), dir.display())
+        }
+        (_, Truth::Sweeps { files: f, rows }) => format!(
+            "{}: {} sweep rows of {}",
+            s.dir.display(),
+            rows.len(),
+            files(f)
+        ),
     }
 }
 
@@ -79,7 +161,11 @@ fn label(s: &Scored) -> String {
     }
 }
 
-fn to_json(s: &Scored, dataset: &Path) -> Value {
+/// The JSON of one model: its overall scores at the top level (`mse`,
+/// `brier_occupied`, `brier_free`, `skill`, `cross_entropy`, `ece`,
+/// `cells`, …), the breakdowns under `by_range`, `by_bearing` and, for
+/// sweeps, `by_target`.
+fn to_json(s: &Scored, truth: &Truth) -> Value {
     let mut v = serde_json::to_value(s.evaluator.report()).unwrap_or(Value::Null);
     if let Value::Object(map) = &mut v {
         map.insert("model".into(), json!(s.dir));
@@ -87,26 +173,46 @@ fn to_json(s: &Scored, dataset: &Path) -> Value {
             "architecture".into(),
             json!(s.model.metadata().architecture),
         );
-        map.insert("dataset".into(), json!(dataset));
-        map.insert(
-            "subset".into(),
-            match s.subset {
-                Subset::HeldOut { points } => json!({ "held_out_points": points }),
-                Subset::All => json!("all"),
-            },
-        );
+        match truth {
+            Truth::Dataset { dir, .. } => {
+                map.insert("dataset".into(), json!(dir));
+            }
+            Truth::Sweeps { files, .. } => {
+                map.insert("sweeps".into(), json!(files));
+            }
+        }
+        let subset = match &s.scope {
+            Scope::Dataset(Subset::HeldOut { points }) => json!({ "held_out_points": points }),
+            Scope::Dataset(Subset::All) => json!("all"),
+            Scope::Sweeps { rows } => json!({ "sweep_rows": rows }),
+        };
+        map.insert("subset".into(), subset);
+        if !s.by_target.is_empty() {
+            let targets: Vec<Value> = s
+                .by_target
+                .iter()
+                .map(|(name, rows, r)| {
+                    let mut t = serde_json::to_value(&r.overall).unwrap_or(Value::Null);
+                    if let Value::Object(m) = &mut t {
+                        m.insert("target".into(), json!(name));
+                        m.insert("rows".into(), json!(rows));
+                        m.insert("prior".into(), json!(r.prior));
+                    }
+                    t
+                })
+                .collect();
+            map.insert("by_target".into(), Value::Array(targets));
+        }
     }
     v
 }
 
 pub fn run(a: &EvaluateArgs) -> Result<()> {
-    let data = Dataset::load(&a.dataset)?;
-    let arenas = data.arenas(&a.dataset)?;
+    let truth = Truth::load(a)?;
     let main = score(
         model_dir(a.model.as_deref()),
         model_or_default(a.model.as_deref())?,
-        &data,
-        &arenas,
+        &truth,
     )?;
     let reference_dir = a.reference.clone().or_else(|| {
         let d = PathBuf::from(DEFAULT_REFERENCE_DIR);
@@ -115,31 +221,24 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
     let reference = match reference_dir {
         Some(d) if d != main.dir => {
             let m = InverseSensorModel::load(&d)?;
-            Some(score(d, m, &data, &arenas)?)
+            Some(score(d, m, &truth)?)
         }
         _ => None,
     };
     let all: Vec<&Scored> = std::iter::once(&main).chain(&reference).collect();
     if a.json {
-        let mut v = to_json(&main, &a.dataset);
+        let mut v = to_json(&main, &truth);
         if let (Value::Object(map), Some(r)) = (&mut v, &reference) {
-            map.insert("reference".into(), to_json(r, &a.dataset));
+            map.insert("reference".into(), to_json(r, &truth));
         }
         println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
     } else {
-        for s in &all {
-            println!("{}", describe(s, &a.dataset));
-        }
-        let reports: Vec<(String, crate::model::Report)> = all
-            .iter()
-            .map(|s| (label(s), s.evaluator.report()))
-            .collect();
-        let columns: Vec<(&str, &crate::model::Report)> =
-            reports.iter().map(|(l, r)| (l.as_str(), r)).collect();
-        print!("{}", side_by_side(&columns));
+        print!("{}", text(&all, &truth));
     }
     if let Some(r) = &reference {
-        if let (Subset::HeldOut { .. }, Subset::HeldOut { .. }) = (&main.subset, &r.subset) {
+        if let (Scope::Dataset(Subset::HeldOut { .. }), Scope::Dataset(Subset::HeldOut { .. })) =
+            (&main.scope, &r.scope)
+        {
             if main.model.metadata().validation_points != r.model.metadata().validation_points {
                 eprintln!(
                     "note: the reference held out other points than the model (trained with another seed?): the two columns score different poses"
@@ -148,18 +247,51 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
         }
     }
     if let Some(png) = &a.png {
-        let reports: Vec<_> = all.iter().map(|s| s.evaluator.report()).collect();
-        let labels: Vec<String> = all.iter().map(|s| label(s)).collect();
-        let cells: Vec<_> = all.iter().map(|s| s.evaluator.cell_errors()).collect();
-        let panels: Vec<crate::plot::evaluate::Evaluated> = (0..all.len())
-            .map(|k| crate::plot::evaluate::Evaluated {
-                label: &labels[k],
-                report: &reports[k],
-                cells: &cells[k],
-            })
-            .collect();
-        crate::plot::evaluate::plot_evaluation(&main.model.spec(), &panels, png)?;
+        draw(&all, png)?;
         wrote(png);
     }
     Ok(())
+}
+
+/// The text report: what was scored, the scores side by side and, for
+/// sweeps, the overall scores of each target.
+fn text(all: &[&Scored], truth: &Truth) -> String {
+    let mut out = String::new();
+    for s in all {
+        out.push_str(&describe(s, truth));
+        out.push('\n');
+    }
+    let labels: Vec<String> = all.iter().map(|s| label(s)).collect();
+    let reports: Vec<Report> = all.iter().map(|s| s.evaluator.report()).collect();
+    let columns: Vec<(&str, &Report)> = labels
+        .iter()
+        .map(String::as_str)
+        .zip(reports.iter())
+        .collect();
+    out.push_str(&side_by_side(&columns));
+    for (k, (name, rows, _)) in all[0].by_target.iter().enumerate() {
+        out.push_str(&format!("\n{name} ({rows} rows):\n"));
+        let columns: Vec<(&str, &Report)> = all
+            .iter()
+            .zip(&labels)
+            .filter_map(|(s, l)| Some((l.as_str(), &s.by_target.get(k)?.2)))
+            .collect();
+        out.push_str(&side_by_side_overall(&columns));
+    }
+    out
+}
+
+/// The reliability diagram and each model's error map.
+fn draw(all: &[&Scored], png: &Path) -> Result<()> {
+    let reports: Vec<_> = all.iter().map(|s| s.evaluator.report()).collect();
+    let labels: Vec<String> = all.iter().map(|s| label(s)).collect();
+    let cells: Vec<_> = all.iter().map(|s| s.evaluator.cell_errors()).collect();
+    let panels: Vec<crate::plot::evaluate::Evaluated> = (0..all.len())
+        .map(|k| crate::plot::evaluate::Evaluated {
+            label: &labels[k],
+            report: &reports[k],
+            cells: &cells[k],
+        })
+        .collect();
+    crate::plot::evaluate::plot_evaluation(&all[0].model.spec(), &panels, png)
 }

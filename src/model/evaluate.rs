@@ -94,47 +94,20 @@ pub struct Report {
     pub reliability: Vec<Bin>,
 }
 
-impl Report {
-    /// A few lines for people.
-    pub fn summary(&self) -> String {
-        let o = &self.overall;
-        let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
-        let mut s = format!(
-            "{} cells ({} inside the body left out{}): MSE {:.4}, Brier occupied {} / free {}, skill {} (prior {:.3}), cross-entropy {:.4}, ECE {:.4}\n",
-            o.cells,
-            self.body_cells,
-            if self.invalid_cells > 0 {
-                format!(", {} invalid predictions left out", self.invalid_cells)
-            } else {
-                String::new()
-            },
-            o.mse,
-            opt(o.brier_occupied),
-            opt(o.brier_free),
-            opt(o.skill),
-            self.prior,
-            o.cross_entropy,
-            o.ece
-        );
-        for b in &self.by_range {
-            let to = b.to_mm.map_or("…".to_string(), |t| format!("{t:.0}"));
-            s.push_str(&format!(
-                "  {:>2.0}–{to:<2} mm from the body: {:>6} cells, MSE {:.4}, Brier occupied {}, skill {}\n",
-                b.from_mm,
-                b.scores.cells,
-                b.scores.mse,
-                opt(b.scores.brier_occupied),
-                opt(b.scores.skill)
-            ));
-        }
-        s
-    }
-}
-
 /// The overall scores of several evaluations side by side, then the MSE
 /// and occupied-cell Brier score by range band and by bearing sector; one
 /// column per `(label, report)`.
 pub fn side_by_side(columns: &[(&str, &Report)]) -> String {
+    table(columns, true)
+}
+
+/// The overall scores only of [`side_by_side`] (cells, MSE, Brier on
+/// occupied and free cells, skill, cross-entropy, ECE).
+pub fn side_by_side_overall(columns: &[(&str, &Report)]) -> String {
+    table(columns, false)
+}
+
+fn table(columns: &[(&str, &Report)], breakdowns: bool) -> String {
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
     let mut s = format!("{:<28}", "");
     for (label, _) in columns {
@@ -164,6 +137,9 @@ pub fn side_by_side(columns: &[(&str, &Report)]) -> String {
         format!("{:.4}", r.overall.cross_entropy)
     });
     row("ECE".into(), &|r| format!("{:.4}", r.overall.ece));
+    if !breakdowns {
+        return s;
+    }
     for (k, b) in first.by_range.iter().enumerate() {
         let to = b.to_mm.map_or("…".to_string(), |t| format!("{t:.0}"));
         row(format!("MSE {:.0}–{to} mm from body", b.from_mm), &|r| {

@@ -117,6 +117,21 @@ impl FastNet {
         FastNet { layers }
     }
 
+    /// A network from its layers' weights, output-major (`w[o * n_in + i]`),
+    /// and biases, first layer first (for tests with hand-set weights).
+    pub(crate) fn from_layers(layers: Vec<(Vec<f32>, Vec<f32>)>) -> Self {
+        let layers = layers
+            .into_iter()
+            .map(|(w, b)| Dense {
+                n_in: w.len() / b.len().max(1),
+                n_out: b.len(),
+                w,
+                b,
+            })
+            .collect();
+        FastNet { layers }
+    }
+
     /// Layer sizes, inputs first: `[12, 10, 1]` for the paper's network.
     pub fn sizes(&self) -> Vec<usize> {
         let mut s = vec![self.layers.first().map_or(0, |l| l.n_in)];

@@ -193,3 +193,131 @@ pub fn evaluate_dataset(
     };
     Ok((data.evaluate(model, &pool), subset))
 }
+
+/// Scores of a model on labelled sweeps ([`crate::sweep`]): over every row,
+/// and per target (`wall`, `cylinder r=12.5 mm`, … in order of first
+/// appearance), each target's skill measured against its own base rate —
+/// the scores the target's rows would get alone.
+#[derive(Clone, Debug)]
+pub struct SweepEvaluation {
+    pub overall: Evaluator,
+    /// (target label, rows, scores of its rows).
+    pub by_target: Vec<(String, usize, Evaluator)>,
+}
+
+/// Scores `model` on sweep rows: each row's local map predicted from its
+/// readings, its true local map the row's geometry ([`crate::sweep::Scene`]:
+/// a cell is occupied when its centre lies inside the wall slab or the
+/// cylinder), over the cells of the model's local map.
+pub fn evaluate_sweeps(model: &FastModel, rows: &[crate::sweep::SweepRow]) -> SweepEvaluation {
+    let cells = model.spec.cells();
+    let positions = model.positions(&cells);
+    let mut overall = Evaluator::new(&cells, BODY_RADIUS);
+    let mut by_target: Vec<(String, usize, Evaluator)> = Vec::new();
+    let mut labels = Vec::with_capacity(cells.len());
+    for row in rows {
+        let scene = row.scene();
+        labels.clear();
+        labels.extend(cells.iter().map(|c| scene.occupied(*c)));
+        let p = model.predict_positions(&row.ir, &positions);
+        overall.add_map(&p, &labels);
+        let name = row.target.label();
+        let k = match by_target.iter().position(|(n, _, _)| *n == name) {
+            Some(k) => k,
+            None => {
+                by_target.push((name, 0, Evaluator::new(&cells, BODY_RADIUS)));
+                by_target.len() - 1
+            }
+        };
+        by_target[k].1 += 1;
+        by_target[k].2.add_map(&p, &labels);
+    }
+    SweepEvaluation { overall, by_target }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sweep::{SweepRow, Target};
+
+    /// A 12-1-1 network whose output is the same for every input: the
+    /// hidden unit's weights are 0 (σ(0) = ½) and the output's bias makes
+    /// σ(½·w + b) = `p`.
+    fn constant(p: f32) -> FastModel {
+        let logit = (p / (1.0 - p)).ln();
+        FastModel {
+            net: FastNet::from_layers(vec![
+                (vec![0.0; N_INPUTS], vec![0.0]),
+                (vec![0.0], vec![logit]),
+            ]),
+            spec: LocalMapSpec::default(),
+            scaling: InputScaling::Linear,
+        }
+    }
+
+    fn row(target: Target, gap_mm: f64, bearing_deg: f64) -> SweepRow {
+        SweepRow {
+            target,
+            gap_mm,
+            bearing_deg,
+            ir: [0; N_SENSORS],
+        }
+    }
+
+    /// Occupied and free cells outside the body, counted straight from the
+    /// lattice and the target's shape (not through the sweep scene).
+    fn count(occupied: impl Fn(Vec2) -> bool) -> (usize, usize) {
+        let cells = LocalMapSpec::default().cells();
+        let outside: Vec<_> = cells.iter().filter(|c| c.norm() >= BODY_RADIUS).collect();
+        let occ = outside.iter().filter(|c| occupied(***c)).count();
+        (occ, outside.len() - occ)
+    }
+
+    #[test]
+    fn sweep_rows_are_labelled_by_their_wall_and_cylinder() {
+        let p = 0.25_f64;
+        let m = constant(p as f32);
+        // A wall 10 mm ahead of the body edge: every cell with x beyond
+        // the face is occupied (the slab is 2 m wide, 0.5 m deep).
+        let face = BODY_RADIUS + 0.010;
+        let wall = count(|c| c.x >= face);
+        // A cylinder of radius 12.5 mm, 5 mm from the body edge on the left.
+        let centre = Vec2::new(0.0, BODY_RADIUS + 0.005 + 0.0125);
+        let cyl = count(|c| (c - centre).norm() < 0.0125);
+        assert!(wall.0 > 50 && cyl.0 > 5 && cyl.0 < 30, "{wall:?} {cyl:?}");
+        let rows = [
+            row(Target::Wall, 10.0, 0.0),
+            row(Target::Cylinder { radius_mm: 12.5 }, 5.0, 90.0),
+        ];
+        let e = evaluate_sweeps(&m, &rows);
+        assert_eq!(e.by_target.len(), 2);
+        let expected = [("wall", wall), ("cylinder r=12.5 mm", cyl)];
+        for ((name, n, ev), (want, (occ, free))) in e.by_target.iter().zip(expected) {
+            assert_eq!((name.as_str(), *n), (want, 1));
+            let r = ev.report();
+            let cells = occ + free;
+            assert_eq!(r.overall.cells, cells, "{name}");
+            let pi = occ as f64 / cells as f64;
+            assert!((r.prior - pi).abs() < 1e-12, "{name}: prior {}", r.prior);
+            // The constant p: squared error (1 − p)² on occupied cells, p² on free ones.
+            let mse = (occ as f64 * (1.0 - p).powi(2) + free as f64 * p * p) / cells as f64;
+            assert!(
+                (r.overall.mse - mse).abs() < 1e-6,
+                "{name}: {}",
+                r.overall.mse
+            );
+            let mse0 = pi * (1.0 - pi);
+            let skill = r.overall.skill.unwrap();
+            assert!((skill - (1.0 - mse / mse0)).abs() < 1e-5, "{name}: {skill}");
+            assert!((r.overall.brier_occupied.unwrap() - 0.5625).abs() < 1e-6);
+            assert!((r.overall.brier_free.unwrap() - 0.0625).abs() < 1e-6);
+        }
+        // Overall: both rows' cells together.
+        let r = e.overall.report();
+        assert_eq!(r.overall.cells, wall.0 + wall.1 + cyl.0 + cyl.1);
+        assert_eq!(
+            r.body_cells,
+            2 * (LocalMapSpec::default().cells().len() - wall.0 - wall.1)
+        );
+    }
+}

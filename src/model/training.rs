@@ -233,10 +233,13 @@ impl TrainOutcome {
             ),
         };
         if let Some(v) = &self.validation {
+            // The table `irmodel evaluate` prints, for this one model.
+            let arch = super::network::architecture(&self.hidden_layers);
+            let label = arch.split_whitespace().next().unwrap_or(&arch);
             s.push_str(&format!(
-                "validation on {} held-out points: {}",
+                "validation on the {} held-out points:\n{}",
                 self.validation_points.len(),
-                v.summary()
+                super::evaluate::side_by_side(&[(label, v)])
             ));
         }
         s
