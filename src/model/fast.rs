@@ -119,6 +119,7 @@ impl FastNet {
 
     /// A network from its layers' weights, output-major (`w[o * n_in + i]`),
     /// and biases, first layer first (for tests with hand-set weights).
+    #[cfg(test)]
     pub(crate) fn from_layers(layers: Vec<(Vec<f32>, Vec<f32>)>) -> Self {
         let layers = layers
             .into_iter()
