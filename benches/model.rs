@@ -1,7 +1,9 @@
 //! The inverse sensor model: online training steps (batch 1, burn autodiff
-//! on NdArray) and inference of one reading's local map (~600 cells, the
-//! mapping loop's per-iteration call) by the fast path, beside burn's
-//! batched forward pass on the same cells.
+//! on NdArray; criterion's rate is steps/s), inference of one reading's
+//! local map (613 cells given as robot-frame positions, the mapping loop's
+//! per-iteration call) and of local maps in batch (the default lattice's
+//! inputs computed once, as `evaluate` does) by the fast path, in cells/s,
+//! beside burn's batched forward pass on the same cells.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use irmodel::arena::Arena;
@@ -57,6 +59,29 @@ fn bench(c: &mut Criterion) {
     g.bench_function("predict 613 cells", |b| {
         b.iter(|| black_box(m.predict(black_box(&ir), &cells)))
     });
+    // Local maps in batch, as `evaluate` scores them: the default lattice
+    // (441 cells), its position inputs computed once, 100 readings.
+    let fast = m.fast();
+    let lattice = fast.spec.cells();
+    let positions = fast.positions(&lattice);
+    let readings: Vec<_> = d
+        .samples
+        .iter()
+        .step_by(50)
+        .take(100)
+        .map(|s| s.ir)
+        .collect();
+    g.throughput(Throughput::Elements(
+        (lattice.len() * readings.len()) as u64,
+    ));
+    g.bench_function("local maps in batch, 100 readings x 441 cells", |b| {
+        b.iter(|| {
+            for ir in &readings {
+                black_box(fast.predict_positions(black_box(ir), &positions));
+            }
+        })
+    });
+    g.throughput(Throughput::Elements(cells.len() as u64));
     // The same cells through burn's forward pass (the reference).
     let device = inference_device();
     let scaling = m.fast().scaling;

@@ -782,6 +782,69 @@ mod tests {
     }
 
     #[test]
+    fn a_set_over_several_arenas_lists_them_and_checks_rows_in_their_own() {
+        let cfg = DatasetConfig {
+            arenas: vec!["l-obstacle".into(), "mix-cylinders".into()],
+            points: 6,
+            rotations: 2,
+            ..Default::default()
+        };
+        let d = Dataset::generate(&cfg, &IrSensors::default()).unwrap();
+        let m = &d.manifest;
+        assert_eq!(
+            (m.points, m.rows, m.arena.as_str()),
+            (12, 24, "l-obstacle+mix-cylinders")
+        );
+        let parts: Vec<_> = m
+            .arenas
+            .iter()
+            .map(|p| (p.arena.as_str(), p.first_point, p.points))
+            .collect();
+        assert_eq!(parts, [("l-obstacle", 0, 6), ("mix-cylinders", 6, 6)]);
+        assert_eq!(
+            d.arena_indices().unwrap()[..],
+            [[0; 12], [1; 12]].concat()[..]
+        );
+        // The first arena's part is the one-arena set of the same seed.
+        let single = small(6, 2);
+        assert_eq!(d.samples[..12], single.samples[..]);
+        let dir = tempfile::tempdir().unwrap();
+        d.save(dir.path()).unwrap();
+        let back = Dataset::load(dir.path()).unwrap();
+        assert_eq!(back.manifest, d.manifest);
+        assert_eq!(back.to_csv(), d.to_csv());
+        let arenas = back.arenas(dir.path()).unwrap();
+        assert_eq!(arenas[1].name, "mix-cylinders");
+        // Rows are checked against their own arena: an L pose moved into a post
+        // of mix-cylinders (free in the L) is refused.
+        let post = Vec2::new(0.42, 0.18);
+        assert!(!arenas[0].is_occupied(post) && arenas[1].is_occupied(post));
+        let mut moved = d.clone();
+        moved.samples[12].pose = Pose::new(post.x, post.y, 0.0);
+        moved.save(dir.path()).unwrap();
+        let e = Dataset::load(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("line 14") && e.contains("mix-cylinders"), "{e}");
+        // The arenas must tile the point ids.
+        let mut m2 = d.manifest.clone();
+        m2.arenas[1].first_point = 7;
+        d.save(dir.path()).unwrap();
+        std::fs::write(
+            dir.path().join(MANIFEST_FILE),
+            serde_json::to_string(&m2).unwrap(),
+        )
+        .unwrap();
+        let e = Dataset::load(dir.path()).unwrap_err().to_string();
+        assert!(e.contains("arenas[1]") && e.contains("first_point"), "{e}");
+        // The recipe: the L and the four mix arenas, named after the recipe.
+        let r = DatasetConfig::recipe("training-mix").unwrap();
+        assert_eq!(r.arenas.len(), 5);
+        assert_eq!(r.name.as_deref(), Some("training-mix"));
+        assert!(r.arenas.iter().all(|a| Arena::load(a).is_ok()));
+        let e = DatasetConfig::recipe("nope").unwrap_err().to_string();
+        assert!(e.contains("nope") && e.contains("training-mix"), "{e}");
+    }
+
+    #[test]
     fn rows_outside_the_free_space_and_bad_manifests_are_refused() {
         let d = small(3, 2);
         let dir = tempfile::tempdir().unwrap();
