@@ -111,6 +111,61 @@ fn evaluate_scores_sweeps_and_datasets() {
     assert_eq!(v["body_cells"].as_u64().unwrap() + cells, 12 * 441);
     assert!(std::fs::metadata(dir.join("e.png")).unwrap().len() > 1000);
 
+    // A reference learner (a few Adam steps here) is printed beside the
+    // model, and refused for mapping.
+    let reference = dir.join("ref");
+    ok(
+        &[
+            "train",
+            "--reference",
+            "--reference-layers",
+            "16,16",
+            "--reference-steps",
+            "30",
+            "--dataset",
+            ds.to_str().unwrap(),
+            "--out",
+            reference.to_str().unwrap(),
+        ],
+        dir,
+    );
+    assert!(reference.join("timing.json").is_file());
+    let with_ref = ok(
+        &[
+            "evaluate",
+            "--model",
+            model,
+            "--reference",
+            reference.to_str().unwrap(),
+            "--sweeps",
+            "s.csv",
+            "--json",
+        ],
+        dir,
+    );
+    let r: serde_json::Value = serde_json::from_str(&with_ref).unwrap();
+    assert_eq!(r["mse"], v["mse"]);
+    assert!(r["reference"]["architecture"]
+        .as_str()
+        .unwrap()
+        .starts_with("12-16-16-1"));
+    assert_eq!(r["reference"]["cells"], v["cells"]);
+    let o = irmodel(
+        &[
+            "map",
+            "--fusion",
+            "bayes",
+            "--model",
+            reference.to_str().unwrap(),
+            "--out",
+            "map",
+        ],
+        dir,
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && err.contains("reference"), "{err}");
+    assert!(!dir.join("map").exists());
+
     // The text form names both targets; the same run twice, the same bytes.
     let text = ok(&["evaluate", "--model", model, "--sweeps", "s.csv"], dir);
     assert!(text.contains("wall (6 rows)") && text.contains("cylinder r=12.5 mm (6 rows)"));
