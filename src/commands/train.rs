@@ -4,6 +4,8 @@
 //! folder and its training curve, and prints the validation scores.
 
 use super::{dataset_or_default, wrote, Bar};
+use crate::arena::Arena;
+use crate::dataset::Dataset;
 use crate::error::Result;
 use crate::model::reference::{train_reference, ReferenceConfig};
 use crate::model::{InputScaling, TrainConfig, TrainOutcome, CURVE_PNG};
@@ -123,13 +125,9 @@ pub fn train_and_save(
     config: &TrainConfig,
 ) -> Result<TrainOutcome> {
     config.validate()?;
-    let data = dataset_or_default(dataset)?;
-    let dir = dataset.unwrap_or(Path::new(super::DEFAULT_DATASET_DIR));
-    let arenas = data.arenas(dir)?;
-    let staged = StagedDir::new(out)?;
-    let outcome = crate::model::train_arenas(&data, &arenas, config, &Bar::new())?;
-    save(&outcome, staged, out)?;
-    Ok(outcome)
+    train_into(dataset, out, |data, arenas| {
+        crate::model::train_arenas(data, arenas, config, &Bar::new())
+    })
 }
 
 /// Trains the reference on the dataset in `dataset` (the built-in default
@@ -140,17 +138,30 @@ pub fn train_reference_and_save(
     config: &ReferenceConfig,
 ) -> Result<TrainOutcome> {
     config.validate()?;
+    train_into(dataset, out, |data, arenas| {
+        eprintln!(
+            "training the reference {} ({} Adam steps of {} samples)",
+            crate::model::network::architecture(&config.hidden),
+            config.steps,
+            config.batch
+        );
+        train_reference(data, arenas, config, &Bar::new())
+    })
+}
+
+/// Loads the dataset (the built-in default when `None`) and its arenas,
+/// stages `out` (before the long run, so a bad `--out` fails at once),
+/// runs `train` and saves what it returns.
+fn train_into(
+    dataset: Option<&Path>,
+    out: &Path,
+    train: impl FnOnce(&Dataset, &[Arena]) -> Result<TrainOutcome>,
+) -> Result<TrainOutcome> {
     let data = dataset_or_default(dataset)?;
     let dir = dataset.unwrap_or(Path::new(super::DEFAULT_DATASET_DIR));
     let arenas = data.arenas(dir)?;
-    eprintln!(
-        "training the reference {} ({} Adam steps of {} samples)",
-        crate::model::network::architecture(&config.hidden),
-        config.steps,
-        config.batch
-    );
     let staged = StagedDir::new(out)?;
-    let outcome = train_reference(&data, &arenas, config, &Bar::new())?;
+    let outcome = train(&data, &arenas)?;
     save(&outcome, staged, out)?;
     Ok(outcome)
 }

@@ -12,10 +12,10 @@
 
 #![allow(deprecated)] // burn 0.22 deprecates the NdArray device, the backend this crate enables.
 
-use super::fast::{FastModel, FastNet};
+use super::fast::FastNet;
 use super::local::{InputScaling, LocalMapSpec, N_INPUTS};
 use super::network::{training_device, InverseSensorNet};
-use super::samples::{block_mse, split, Samples};
+use super::samples::{block_mse, held_out_report, split, Samples};
 use super::training::{TrainConfig, TrainOutcome, MAX_HIDDEN};
 use super::DatasetInfo;
 use crate::arena::Arena;
@@ -179,12 +179,7 @@ pub fn train_reference(
     let seconds = start.elapsed().as_secs_f64();
     progress.finish();
     let model = model.valid();
-    let fast = FastModel {
-        net: FastNet::from_net(&model),
-        spec: config.spec,
-        scaling: config.scaling,
-    };
-    let validation = (!val_pool.is_empty()).then(|| data.evaluate(&fast, &val_pool).report());
+    let validation = held_out_report(&data, &model, config.spec, config.scaling, &val_pool);
     Ok(TrainOutcome {
         model,
         final_block_mse: curve.last().map_or(f64::NAN, |c| c.1),

@@ -104,6 +104,23 @@ impl<'a> Samples<'a> {
     }
 }
 
+/// The scores of a trained network on every cell of every sample in
+/// `pool` (None when `pool` is empty: nothing was held out).
+pub(crate) fn held_out_report(
+    data: &Samples,
+    net: &super::network::InverseSensorNet,
+    spec: LocalMapSpec,
+    scaling: InputScaling,
+    pool: &[usize],
+) -> Option<super::evaluate::Report> {
+    let fast = FastModel {
+        net: FastNet::from_net(net),
+        spec,
+        scaling,
+    };
+    (!pool.is_empty()).then(|| data.evaluate(&fast, pool).report())
+}
+
 /// Splits the dataset's points: returns (training sample indices,
 /// validation sample indices, validation point ids).
 pub(crate) fn split(

@@ -19,10 +19,10 @@
 #![allow(deprecated)] // burn 0.22 deprecates the NdArray device, the backend this crate enables.
 
 use super::evaluate::Report;
-use super::fast::{FastModel, FastNet};
+use super::fast::FastNet;
 use super::local::{InputScaling, LocalMapSpec, N_INPUTS};
 use super::network::{training_device, InverseSensorNet, N_HIDDEN};
-use super::samples::{block_mse, split, Samples};
+use super::samples::{block_mse, held_out_report, split, Samples};
 use super::{DatasetInfo, ModelMetadata, CURVE_CSV, METADATA_FILE, MODEL_FILE};
 use crate::arena::Arena;
 use crate::dataset::Dataset;
@@ -320,12 +320,7 @@ pub fn train_arenas(
     progress.finish();
 
     let model = model.valid();
-    let fast = FastModel {
-        net: FastNet::from_net(&model),
-        spec,
-        scaling: config.scaling,
-    };
-    let validation = (!val_pool.is_empty()).then(|| data.evaluate(&fast, &val_pool).report());
+    let validation = held_out_report(&data, &model, spec, config.scaling, &val_pool);
     Ok(TrainOutcome {
         model,
         final_block_mse: curve.last().map_or(f64::NAN, |c| c.1),
