@@ -764,46 +764,13 @@ fn dataset_import_builds_a_set_train_accepts() {
 // targets scored apart, a dataset's held-out points, the PNG, the reference
 // beside, and clear one-line errors.
 
-/// A small dataset and a model trained on it briefly (the pipeline, not
-/// the model's quality, is under test).
-fn evaluate_setup(tmp: &Path) -> (PathBuf, PathBuf) {
-    let ds = tmp.join("ds");
-    let model = tmp.join("model");
-    ok(
-        &[
-            "dataset",
-            "--points",
-            "12",
-            "--rotations",
-            "8",
-            "--out",
-            ds.to_str().unwrap(),
-        ],
-        tmp,
-    );
-    ok(
-        &[
-            "train",
-            "--dataset",
-            ds.to_str().unwrap(),
-            "--out",
-            model.to_str().unwrap(),
-            "--max-steps",
-            "4000",
-            "--block",
-            "1000",
-        ],
-        tmp,
-    );
-    (ds, model)
-}
-
 #[test]
 fn evaluate_scores_sweeps_and_datasets() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path();
-    let (ds, model) = evaluate_setup(dir);
-    let model = model.to_str().unwrap();
+    // The shared small model and the dataset it was trained on.
+    let ds = model_dir().parent().unwrap().join("ds");
+    let model = model_dir().to_str().unwrap();
     ok(
         &[
             "sweep",
@@ -932,7 +899,7 @@ fn evaluate_scores_sweeps_and_datasets() {
     assert!(held >= 1);
     assert_eq!(
         v["cells"].as_u64().unwrap() + v["body_cells"].as_u64().unwrap(),
-        held * 8 * 441
+        held * 18 * 441
     );
 }
 
