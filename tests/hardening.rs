@@ -596,6 +596,67 @@ const CASES: &[Case] = &[
         env: FAIL_1,
         expect: "injected",
     },
+    // --- Issue 13: model options, multi-arena sets, evaluation.
+    case(
+        "unknown dataset recipe (over a good dataset)",
+        &["dataset", "--recipe", "nope", "--out", "ds"],
+        "training-mix",
+    ),
+    case(
+        "a missing arena among several (over a good dataset)",
+        &[
+            "dataset",
+            "--arena",
+            "l-obstacle",
+            "--arena",
+            "no-such.toml",
+            "--out",
+            "ds",
+        ],
+        "no-such.toml",
+    ),
+    case(
+        "zero hidden units (over a good model)",
+        &[
+            "train",
+            "--dataset",
+            "ds",
+            "--hidden",
+            "0",
+            "--out",
+            "model",
+        ],
+        "--hidden",
+    ),
+    case(
+        "unknown input scaling (over a good model)",
+        &[
+            "train",
+            "--dataset",
+            "ds",
+            "--scaling",
+            "cubic",
+            "--out",
+            "model",
+        ],
+        "cubic",
+    ),
+    case(
+        "a sweep reading outside 0..=1023 (evaluate)",
+        &[
+            "evaluate",
+            "--model",
+            "model",
+            "--sweeps",
+            "sweep-reading.csv",
+        ],
+        "line 2",
+    ),
+    case(
+        "evaluate a dataset that is not there",
+        &["evaluate", "--model", "model", "--dataset", "ds-mistyped"],
+        "ds-mistyped",
+    ),
     // --- Real-robot inputs (issue 12): refused with their line, nothing written.
     case(
         "sweep reading outside 0..=1023 (calibrate)",
@@ -873,6 +934,44 @@ fn reruns_replace_the_folder_and_are_byte_identical() {
         );
     }
     assert_same_but_timing(&d.join("m-a"), &d.join("m-b"), true);
+    // A set over two arenas, and a reference learner (a few steps), twice.
+    for out in ["mix-a", "mix-b"] {
+        ok(
+            &[
+                "dataset",
+                "--arena",
+                "l-obstacle",
+                "--arena",
+                "mix-cylinders",
+                "--points",
+                "3",
+                "--rotations",
+                "2",
+                "--out",
+                out,
+            ],
+            d,
+        );
+    }
+    assert_same_but_timing(&d.join("mix-a"), &d.join("mix-b"), false);
+    for out in ["r-a", "r-b"] {
+        ok(
+            &[
+                "train",
+                "--reference",
+                "--reference-layers",
+                "8,8",
+                "--reference-steps",
+                "20",
+                "--dataset",
+                "mix-a",
+                "--out",
+                out,
+            ],
+            d,
+        );
+    }
+    assert_same_but_timing(&d.join("r-a"), &d.join("r-b"), true);
     // calibrate twice on a small sweep: the profile and its PNG are the same.
     ok(
         &[
