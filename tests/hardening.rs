@@ -652,6 +652,12 @@ const CASES: &[Case] = &[
         ],
         "line 2",
     ),
+    Case {
+        class: "evaluation beyond the cell-update limit",
+        args: &["evaluate", "--model", "model", "--dataset", "ds"],
+        env: &[("IRMODEL_MAX_UPDATES", "100")],
+        expect: "IRMODEL_MAX_UPDATES",
+    },
     case(
         "evaluate a dataset that is not there",
         &["evaluate", "--model", "model", "--dataset", "ds-mistyped"],

@@ -99,7 +99,24 @@ struct Scored {
     by_target: Vec<(String, usize, Report)>,
 }
 
+impl Truth {
+    /// Local maps to score: the dataset's poses (at most) or the sweep rows.
+    fn maps(&self) -> usize {
+        match self {
+            Truth::Dataset { data, .. } => data.samples.len(),
+            Truth::Sweeps { rows, .. } => rows.len(),
+        }
+    }
+}
+
 fn score(dir: PathBuf, model: InverseSensorModel, truth: &Truth) -> Result<Scored> {
+    // The work, local maps × cells, within the cell-update limit.
+    let cells = model.spec().cells().len();
+    crate::limits::current().check(
+        crate::limits::Quantity::Updates,
+        &format!("{} local maps × {cells} cells", truth.maps()),
+        crate::limits::Size::product(&[truth.maps() as u64, cells as u64]),
+    )?;
     let (evaluator, scope, by_target) = match truth {
         Truth::Dataset { data, arenas, .. } => {
             let (e, subset) = evaluate_dataset(model.fast(), model.metadata(), data, arenas)?;
