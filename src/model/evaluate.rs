@@ -111,7 +111,7 @@ fn table(columns: &[(&str, &Report)], breakdowns: bool) -> String {
     let opt = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{v:.4}"));
     let mut s = format!("{:<28}", "");
     for (label, _) in columns {
-        s.push_str(&format!(" {label:>14}"));
+        s.push_str(&format!(" {label:>18}"));
     }
     s.push('\n');
     let Some((_, first)) = columns.first() else {
@@ -120,7 +120,7 @@ fn table(columns: &[(&str, &Report)], breakdowns: bool) -> String {
     let mut row = |name: String, f: &dyn Fn(&Report) -> String| {
         s.push_str(&format!("{name:<28}"));
         for (_, r) in columns {
-            s.push_str(&format!(" {:>14}", f(r)));
+            s.push_str(&format!(" {:>18}", f(r)));
         }
         s.push('\n');
     };
