@@ -131,10 +131,15 @@ fn generate_with(config: &DatasetConfig, sensors: &IrSensors, out: &Path) -> Res
     d.save(staged.path())?;
     staged.commit()?;
     eprintln!(
-        "wrote {} poses ({} points × {} rotations in {}) to {}",
+        "wrote {} poses ({} points × {} rotations in {}{}) to {}",
         d.samples.len(),
         config.points,
         config.rotations,
+        if config.arenas.len() > 1 {
+            format!("each of {} arenas: ", config.arenas.len())
+        } else {
+            String::new()
+        },
         config.arenas.join(", "),
         out.display()
     );
