@@ -91,13 +91,21 @@ pub fn run(cmd: &PlotCommand) -> Result<()> {
             wrote(out);
         }
         PlotCommand::LocalMaps { model, seed, out } => {
-            // Ten test positions in the model's training arena (not dataset
-            // points), read with the training set's IR model (and noise, if it had noise).
+            // Ten test positions in the model's training arena (the first
+            // one of a multi-arena set; not dataset points), read with the
+            // training set's IR model (and noise, if it had noise).
             let model = model_or_default(model.as_deref())?;
             let info = &model.metadata().dataset;
-            let arena = Arena::load(&info.arena)?;
+            let (arena, points) = match info.arenas.first() {
+                Some(part) => {
+                    let end = (part.first_point + part.points).min(info.points.len());
+                    let start = part.first_point.min(end);
+                    (Arena::load(&part.arena)?, &info.points[start..end])
+                }
+                None => (Arena::load(&info.arena)?, &info.points[..]),
+            };
             let mut rng = rng_for(*seed, stream::LOCAL_MAP_TEST_POSES);
-            let poses = test_poses(&arena, &info.points, 10, &mut rng)?;
+            let poses = test_poses(&arena, points, 10, &mut rng)?;
             let sensors = IrSensors::new(info.robot.ir.clone());
             let mut noise = rng_for(*seed, stream::SENSOR_NOISE);
             let readings: Vec<IrReading> = poses
