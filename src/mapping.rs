@@ -308,7 +308,7 @@ pub fn survey<M: InverseModel>(
         err_sum += (pose.position() - step.true_pose.position()).norm();
         let mut lm = LocalMap::default();
         cells_in_reach(&spec, &pose, radius, &mut lm.cells, &mut local);
-        lm.p = model.predict(&step.ir, &local);
+        lm.p = crate::fusion::bound_readings(model.predict(&step.ir, &local));
         out.local_maps.push(lm);
         out.true_path.push(step.true_pose);
         out.estimated_path.push(pose);

@@ -18,13 +18,14 @@ pub struct Clamp {
     pub hi: f64,
 }
 
-/// P ∈ [0.001, 0.999]. The paper's environments are static and its fitness
-/// (eq. 34) compares maps with a 0/1 ideal, so the clamp should cost at most
-/// ~1e−6 per saturated cell and should not hide the differences between rules
-/// that mostly live above P = 0.97. OctoMap's [0.12, 0.97] is tuned for
-/// dynamic scenes and tree pruning; it would flatten exactly what we compare.
-/// The clamp still keeps every sum finite, so a cell that once saw a certain
-/// reading can be revised by later ones.
+/// The per-update clamp **ablation**, P ∈ [0.001, 0.999]; no experiment
+/// uses it by default. Bounds given as probabilities give every rule its own
+/// memory: a saturated cell needs ~6 strong opposite readings to cross from
+/// one bound to the other under Bayes but ~375 under J2 or J5, so the clamp,
+/// not the rule, decides how fast a cell can be revised. Sums are kept
+/// finite instead by bounding each reading ([`super::bound`]). The clamp
+/// stays available (`clamp = [lo, hi]` in the experiment configs) to show
+/// what it changes.
 pub const DEFAULT_CLAMP: Clamp = Clamp {
     lo: 0.001,
     hi: 0.999,
@@ -87,7 +88,7 @@ impl EvidenceGrid {
                     c.lo,
                     c.hi
                 );
-                (rule.measure(c.lo), rule.measure(c.hi))
+                (rule.sum_for(c.lo), rule.sum_for(c.hi))
             }
             None => (f64::NEG_INFINITY, f64::INFINITY),
         };
