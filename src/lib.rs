@@ -15,7 +15,7 @@
 //! `error`, `limits`, `io`, `staged`, `rng`, `progress`, `geometry`, `grid`,
 //! `arena`, `coverage`, `khepera`, `csvfields`, `sweep`, `calibrate`,
 //! `dataset`, `dataset_import`, `model`, `fusion`, `mapping`, `planning`,
-//! `metrics`, `sonar`, `experiment`, `plot`, `commands`
+//! `metrics`, `diagnostics`, `sonar`, `experiment`, `plot`, `commands`
 //! <!-- /layers -->
 //!
 //! The library proper ends with `experiment`: it prints nothing and knows
@@ -38,6 +38,7 @@ pub mod coverage;
 pub mod csvfields;
 pub mod dataset;
 pub mod dataset_import;
+pub mod diagnostics;
 pub mod error;
 pub mod experiment;
 pub mod fusion;

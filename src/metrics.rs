@@ -29,7 +29,7 @@ pub const SAFETY_UNIT_M: f64 = 0.01;
 pub const CE_CLAMP: f64 = 1e-12;
 
 /// M_I(c) for the scored classes: 0 on B, 1 on P, `None` for inside cells.
-fn ideal_value(class: CellClass) -> Option<f64> {
+pub fn ideal_value(class: CellClass) -> Option<f64> {
     match class {
         CellClass::Free => Some(0.0),
         CellClass::Perimeter => Some(1.0),
