@@ -10,6 +10,17 @@
 //!   same in both directions and equals [`route_cost`] of its cells.
 //! * Diagonal steps (8-connectivity) also cost μ(N'): the paper's cost counts
 //!   cells, not metres. Metres are reported separately by [`route_length_m`].
+//! * Base cost λ ([`PlanOptions::base_cost`]): every cell costs `λ + μ`, so
+//!   a route costs `Σ (λ + μ)`. λ = 0 (the default) is eq. (27); without it
+//!   a route through well-observed free space (μ → 0) costs almost nothing
+//!   whatever its length, and routes wander. λ > 0 makes each extra cell
+//!   cost at least λ; the heuristic becomes `d(N)·(λ + μmin)`, still
+//!   admissible.
+//! * Floor under μ ([`PlanOptions::mu_floor`]): μ is read as `max(μ, floor)`.
+//!   With no per-update clamp, free cells of a well-observed map reach
+//!   μ ≈ 1e−30 under one rule and 1e−4 under another; a floor, the same for
+//!   every rule, makes "certainly free" cost the same everywhere. 0 (the
+//!   default) reads μ as it is.
 //! * Heuristic (eq. 30): `h(N) = d(N)·μmin`, with `d` the fewest cells from
 //!   N to the goal — `|dx| + |dy|` with 4 neighbours, `max(|dx|, |dy|)` with
 //!   8 (eqs. 31/32, swapped in print; see EQUATIONS.md §3). The remaining
@@ -154,6 +165,10 @@ pub struct PlanOptions {
     /// every cell is passable.
     pub blocked_above: Option<f64>,
     pub heuristic: Heuristic,
+    /// λ: the cost every cell adds besides its μ (finite, ≥ 0); 0 = eq. (27).
+    pub base_cost: f64,
+    /// μ is read as `max(μ, mu_floor)` (in [0, 1]); 0 = μ as it is.
+    pub mu_floor: f64,
 }
 
 impl PlanOptions {
@@ -164,20 +179,38 @@ impl PlanOptions {
             ..PlanOptions::default()
         }
     }
+
+    /// The cost of entering a cell of occupancy μ: `λ + max(μ, floor)`.
+    pub fn cell_cost(&self, mu: f64) -> f64 {
+        self.base_cost + mu.max(self.mu_floor)
+    }
 }
 
-/// A route: its cells from start to goal and its cost Σ μ (eq. 27).
+/// A route: its cells from start to goal and its cost Σ (λ + μ) (eq. 27 at λ = 0).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Route {
     /// (col, row) grid coordinates, row 0 at the bottom; start first, goal last.
     pub cells: Vec<(usize, usize)>,
-    /// Σ μ over all cells of the route, start and goal included.
+    /// Σ (λ + max(μ, floor)) over all cells of the route, start and goal
+    /// included ([`route_cost_with`]); Σ μ with the default options.
     pub cost: f64,
 }
 
 /// Eq. (27): the cost of a route, Σ μ over its cells (start and goal included).
 pub fn route_cost(grid: &ProbabilityGrid, cells: &[(usize, usize)]) -> f64 {
-    cells.iter().map(|&(c, r)| *grid.get(c, r)).sum()
+    route_cost_with(grid, cells, &PlanOptions::default())
+}
+
+/// The cost of a route under `opts`: Σ (λ + max(μ, floor)) over its cells.
+pub fn route_cost_with(
+    grid: &ProbabilityGrid,
+    cells: &[(usize, usize)],
+    opts: &PlanOptions,
+) -> f64 {
+    cells
+        .iter()
+        .map(|&(c, r)| opts.cell_cost(*grid.get(c, r)))
+        .sum()
 }
 
 /// The length of a route in metres: the sum of centre-to-centre distances,
@@ -221,9 +254,9 @@ pub fn astar_with(
     opts: &PlanOptions,
 ) -> Result<Route> {
     let map = Map::check(grid, start, goal, opts)?;
-    let mu_min = map.mu_min(opts.heuristic);
+    let min_cost = opts.cell_cost(map.mu_min(opts.heuristic));
     let spec = grid.spec;
-    let h = |i: usize| opts.conn.cells_between(spec.col_row(i), goal) as f64 * mu_min;
+    let h = |i: usize| opts.conn.cells_between(spec.col_row(i), goal) as f64 * min_cost;
 
     let n = spec.len();
     let (s, t) = (spec.index(start.0, start.1), spec.index(goal.0, goal.1));
@@ -233,7 +266,7 @@ pub fn astar_with(
     let mut open = BinaryHeap::new();
     let mut seq = 0u64;
 
-    g[s] = grid.data[s]; // the start cell counts
+    g[s] = opts.cell_cost(grid.data[s]); // the start cell counts
     let hs = h(s);
     open.push(Entry::new(g[s] + hs, hs, seq, s));
     while let Some(Entry { index: i, .. }) = open.pop() {
@@ -242,10 +275,10 @@ pub fn astar_with(
         }
         closed[i] = true;
         if i == t {
-            return Ok(map.route(&parent, s, t));
+            return Ok(map.route(&parent, s, t, opts));
         }
         for j in map.neighbours(i, opts.conn) {
-            let cost = g[i] + grid.data[j]; // k(N, N') = μ(N')
+            let cost = g[i] + opts.cell_cost(grid.data[j]); // k(N, N') = λ + μ(N')
             if !closed[j] && cost < g[j] {
                 g[j] = cost;
                 parent[j] = i;
@@ -273,17 +306,17 @@ pub fn dijkstra_with(
     let mut parent = vec![usize::MAX; spec.len()];
     let mut open = BinaryHeap::new();
     let mut seq = 0u64;
-    dist[s] = grid.data[s];
+    dist[s] = opts.cell_cost(grid.data[s]);
     open.push(Entry::new(dist[s], 0.0, seq, s));
     while let Some(Entry { f: d, index: i, .. }) = open.pop() {
         if d > dist[i] {
             continue;
         }
         if i == t {
-            return Ok(map.route(&parent, s, t));
+            return Ok(map.route(&parent, s, t, opts));
         }
         for j in map.neighbours(i, opts.conn) {
-            let nd = d + grid.data[j];
+            let nd = d + opts.cell_cost(grid.data[j]);
             if nd < dist[j] {
                 dist[j] = nd;
                 parent[j] = i;
@@ -373,6 +406,18 @@ impl<'a> Map<'a> {
                 grid.data[i]
             )));
         }
+        if !(opts.base_cost.is_finite() && opts.base_cost >= 0.0) {
+            return Err(Error::invalid(format!(
+                "base_cost (λ) must be a finite number >= 0, got {}",
+                opts.base_cost
+            )));
+        }
+        if !(0.0..=1.0).contains(&opts.mu_floor) {
+            return Err(Error::invalid(format!(
+                "mu_floor must be in [0, 1], got {}",
+                opts.mu_floor
+            )));
+        }
         let blocked = match opts.blocked_above {
             None => vec![false; spec.len()],
             Some(b) if b.is_nan() => {
@@ -441,7 +486,7 @@ impl<'a> Map<'a> {
     }
 
     /// Walks the parents back from `t` and prices the route.
-    fn route(&self, parent: &[usize], s: usize, t: usize) -> Route {
+    fn route(&self, parent: &[usize], s: usize, t: usize, opts: &PlanOptions) -> Route {
         let spec = self.grid.spec;
         let mut cells = vec![spec.col_row(t)];
         let mut i = t;
@@ -450,7 +495,7 @@ impl<'a> Map<'a> {
             cells.push(spec.col_row(i));
         }
         cells.reverse();
-        let cost = route_cost(self.grid, &cells);
+        let cost = route_cost_with(self.grid, &cells, opts);
         Route { cells, cost }
     }
 
@@ -646,6 +691,91 @@ mod tests {
             }
         }
         assert!(reached > 300, "too few reachable cases: {reached}");
+    }
+
+    #[test]
+    fn base_cost_and_floor_keep_astar_equal_to_dijkstra() {
+        let mut rng = ChaCha8Rng::seed_from_u64(27);
+        for case in 0..300 {
+            let g = random_grid(&mut rng);
+            let (s, t) = (random_cell(&mut rng, &g), random_cell(&mut rng, &g));
+            for (base_cost, mu_floor) in [(0.05, 0.0), (1.0, 0.0), (0.0, 0.2), (0.3, 0.05)] {
+                for conn in [Connectivity::Four, Connectivity::Eight] {
+                    let opts = PlanOptions {
+                        conn,
+                        base_cost,
+                        mu_floor,
+                        ..PlanOptions::default()
+                    };
+                    let a = astar_with(&g, s, t, &opts).unwrap();
+                    let d = dijkstra_with(&g, s, t, &opts).unwrap();
+                    assert_eq!(a.cost, route_cost_with(&g, &a.cells, &opts));
+                    assert!(
+                        (a.cost - d.cost).abs() < 1e-9,
+                        "case {case} λ {base_cost} floor {mu_floor} {conn}: {} vs {}",
+                        a.cost,
+                        d.cost
+                    );
+                    // the cost is at least λ + floor per cell
+                    let per_cell = base_cost + mu_floor;
+                    assert!(a.cost >= per_cell * a.cells.len() as f64 - 1e-12);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn base_cost_trades_risk_for_length() {
+        //   row 2:  0.1 0.1 0.1 0.1
+        //   row 1:  0.1 0.9 0.9 0.1
+        //   row 0:  0.1 0.1 0.9 0.1
+        // 4-connected (1,0) → (3,0): through the 0.9 cell (2,0) it is 3 cells
+        // costing 0.1 + 0.9 + 0.1 = 1.1 + 3λ; around the top it is 9 cells,
+        // 0.9 + 9λ. Eq. (27) (λ = 0) detours; λ > 1/30 goes straight through.
+        let g = grid_from_rows(&[
+            &[0.1, 0.1, 0.1, 0.1],
+            &[0.1, 0.9, 0.9, 0.1],
+            &[0.1, 0.1, 0.9, 0.1],
+        ]);
+        let with = |base_cost: f64| PlanOptions {
+            conn: Connectivity::Four,
+            base_cost,
+            ..PlanOptions::default()
+        };
+        let paper = astar_with(&g, (1, 0), (3, 0), &with(0.0)).unwrap();
+        assert_eq!(paper.cells.len(), 9);
+        assert!((paper.cost - 0.9).abs() < 1e-12);
+        let short = astar_with(&g, (1, 0), (3, 0), &with(0.05)).unwrap();
+        assert_eq!(short.cells, vec![(1, 0), (2, 0), (3, 0)]);
+        assert!((short.cost - (1.1 + 3.0 * 0.05)).abs() < 1e-12);
+        let still = astar_with(&g, (1, 0), (3, 0), &with(0.03)).unwrap();
+        assert_eq!(still.cells.len(), 9);
+        // a floor raises cheap cells: at floor 0.5 the 9 cells cost 4.5, the
+        // 3 straight cells 0.5 + 0.9 + 0.5 = 1.9
+        let floor = PlanOptions {
+            mu_floor: 0.5,
+            ..with(0.0)
+        };
+        let r = astar_with(&g, (1, 0), (3, 0), &floor).unwrap();
+        assert_eq!(r.cells.len(), 3);
+        assert!((r.cost - 1.9).abs() < 1e-12);
+        for bad in [
+            PlanOptions {
+                base_cost: -0.1,
+                ..with(0.0)
+            },
+            PlanOptions {
+                base_cost: f64::NAN,
+                ..with(0.0)
+            },
+            PlanOptions {
+                mu_floor: 1.5,
+                ..with(0.0)
+            },
+        ] {
+            assert!(astar_with(&g, (1, 0), (3, 0), &bad).is_err());
+            assert!(dijkstra_with(&g, (1, 0), (3, 0), &bad).is_err());
+        }
     }
 
     #[test]
