@@ -12,15 +12,15 @@
 
 /// ε of the reading bound: readings are limited to [0.01, 0.99].
 ///
-/// Why 1 %: an output of 0.99 claims that at most one such cell in a hundred
-/// is wrong, and that is already more than the model can back up. It is
-/// trained only to MSE ≤ 0.03 (the paper's criterion); on its held-out
-/// validation poses the cells it calls ≥ 0.99 or ≤ 0.01 are wrong about
-/// 1 % to 2 % of the time (README, "Sound evidence"), so an ε below 1 %
-/// would let each such reading claim more than the validation data supports.
-/// The bound also keeps the rules comparable: it caps one reading at
-/// logit 4.6 (Bayes), 99 (J2) or ~10⁴ (J4), all finite, so ~10⁶ identical
-/// readings still sum to a finite measure.
+/// Why 1 %: it is about the strongest claim the network's outputs back up.
+/// Measured on the default model (README, "Sound evidence"): of the cells it
+/// puts below 0.01 during mapping runs in the test arena (true pose, so only
+/// the sensor model errs), 0.8 % are occupied, and of those in [0.01, 0.02)
+/// 3.6 % — outputs of 1e−4 or 1e−5 are 15–60 times over-confident. So ε is
+/// the level at which the error rate of the outputs below it matches it. The
+/// network never went above 0.98 there; 1 − ε bounds the other side alike.
+/// One reading then adds at most logit 4.6 (Bayes), 99 (J2) or ~10⁴ (J4),
+/// all finite, so even 10⁶ identical readings sum to a finite measure.
 pub const READING_EPSILON: f64 = 0.01;
 
 /// A reading bounded to `[ε, 1 − ε]` ([`READING_EPSILON`]).
