@@ -11,7 +11,7 @@
 
 use crate::arena::Arena;
 use crate::error::{Error, Result};
-use crate::fusion::{Clamp, EvidenceGrid, Rule};
+use crate::fusion::{Clamp, EvidenceGrid, OnlineFusion, Rule};
 use crate::geometry::Vec2;
 use crate::grid::{Grid, GridSpec, ProbabilityGrid};
 use crate::khepera::ir::{IrProfile, IrSensors};
@@ -312,6 +312,94 @@ pub fn survey<M: InverseModel>(
         out.local_maps.push(lm);
         out.true_path.push(step.true_pose);
         out.estimated_path.push(pose);
+        progress(it);
+    }
+    out.collisions = robot.drive.collisions;
+    out.mean_pose_error_m = err_sum / config.iterations as f64;
+    Ok(out)
+}
+
+/// What an online robot run leaves behind: every rule's evidence grid with
+/// the shared counters (memory `rules × cells`, whatever the iterations).
+#[derive(Clone, Debug)]
+pub struct OnlineSurvey {
+    pub spec: GridSpec,
+    pub fusion: OnlineFusion,
+    /// The true path, if asked for (it grows with the iterations).
+    pub true_path: Vec<Pose>,
+    pub collisions: u64,
+    /// Mean distance between the pose used for mapping and the true one (m).
+    pub mean_pose_error_m: f64,
+}
+
+impl OnlineSurvey {
+    /// The map of rule number `k`.
+    pub fn map(&self, k: usize) -> ProbabilityGrid {
+        Grid {
+            spec: self.spec,
+            data: self.fusion.probabilities(k),
+        }
+    }
+}
+
+/// The loop of [`survey`], but every local map is fused into one evidence
+/// grid per rule of `rules` as soon as it is read, then dropped, so memory
+/// does not grow with the iterations (the true path is kept only if
+/// `keep_path`). The per-update clamp is `config.clamp`.
+pub fn survey_online<M: InverseModel>(
+    arena: &Arena,
+    model: &M,
+    config: &MapConfig,
+    rules: &[Rule],
+    keep_path: bool,
+    mut progress: impl FnMut(usize),
+) -> Result<OnlineSurvey> {
+    if !(config.resolution.is_finite() && config.resolution > 0.0) {
+        return Err(Error::invalid(format!(
+            "--resolution must be a positive number of metres, got {}",
+            config.resolution
+        )));
+    }
+    if config.iterations == 0 {
+        return Err(Error::invalid("--iterations must be at least 1"));
+    }
+    let spec = arena.grid_spec(config.resolution, config.margin_cells);
+    let start = random_free_pose(arena, 0.02, &mut rng_for(config.seed, stream::START))?;
+    let mut robot = Explorer::new(
+        arena,
+        start,
+        IrSensors::default(),
+        config.explore,
+        config.seed,
+    );
+    let radius = model.radius_m();
+    let (mut cells, mut local) = (Vec::new(), Vec::new());
+    let mut out = OnlineSurvey {
+        spec,
+        fusion: OnlineFusion::new(rules, spec.len(), config.clamp),
+        true_path: Vec::new(),
+        collisions: 0,
+        mean_pose_error_m: 0.0,
+    };
+    let mut err_sum = 0.0;
+    for it in 1..=config.iterations {
+        let step = robot.step(arena);
+        let mut estimate = step.estimate;
+        if config.calibrate_every > 0 && it % config.calibrate_every == 0 {
+            robot.calibrate();
+            estimate = step.true_pose;
+        }
+        let pose = match config.pose {
+            PoseSource::Odometry => estimate,
+            PoseSource::Truth => step.true_pose,
+        };
+        err_sum += (pose.position() - step.true_pose.position()).norm();
+        cells_in_reach(&spec, &pose, radius, &mut cells, &mut local);
+        let p = crate::fusion::bound_readings(model.predict(&step.ir, &local));
+        out.fusion.update(&cells, &p);
+        if keep_path {
+            out.true_path.push(step.true_pose);
+        }
         progress(it);
     }
     out.collisions = robot.drive.collisions;
