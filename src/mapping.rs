@@ -79,7 +79,9 @@ pub struct MapConfig {
     /// Snap the dead-reckoning estimate to the true pose every K iterations (0 = never).
     pub calibrate_every: usize,
     pub pose: PoseSource,
-    /// Saturation bounds of the accumulated evidence (None = no clamp).
+    /// Per-update clamp of the accumulated evidence, an **ablation**
+    /// (`clamp = [lo, hi]`); none by default: readings are bounded instead
+    /// ([`crate::fusion::bound`]).
     pub clamp: Option<Clamp>,
     pub explore: ExploreConfig,
     /// IR profile the simulated robot senses with: a profile file
@@ -126,7 +128,7 @@ impl Default for MapConfig {
             seed: 1,
             calibrate_every: DEFAULT_CALIBRATE_EVERY,
             pose: PoseSource::Odometry,
-            clamp: Some(crate::fusion::DEFAULT_CLAMP),
+            clamp: None,
             explore: ExploreConfig::default(),
             ir_profile: None,
         }
@@ -235,11 +237,11 @@ pub fn cells_in_reach(
     }
 }
 
-/// Checks the work of a survey before it starts: a local map of `radius`
-/// at the map's resolution covers at most (2⌈R/res⌉ + 1)² cells, within the
-/// local-map limit, and iterations × that many cell updates are stored,
-/// within the update limit ([`crate::limits`]).
-pub fn check_survey_size(config: &MapConfig, radius: f64) -> Result<()> {
+/// Checks the work of one sensing iteration before a run starts: a local
+/// map of `radius` at the map's resolution covers at most (2⌈R/res⌉ + 1)²
+/// cells, within the local-map limit ([`crate::limits`]). Returns that
+/// bound.
+pub fn check_local_size(config: &MapConfig, radius: f64) -> Result<u64> {
     let l = crate::limits::current();
     let side = crate::limits::count((radius / config.resolution).ceil())
         .and_then(|n| n.checked_mul(2)?.checked_add(1))
@@ -248,34 +250,64 @@ pub fn check_survey_size(config: &MapConfig, radius: f64) -> Result<()> {
         "local map of radius {radius} m at `resolution` {} m",
         config.resolution
     );
-    let cells = l.check(
+    l.check(
         crate::limits::Quantity::LocalCells,
         &what,
         crate::limits::Size::product(&[side, side]),
-    )?;
+    )
+}
+
+/// Checks the work of a stored survey before it starts: the local map is
+/// within its limit ([`check_local_size`]) and iterations × that many cell
+/// updates are stored, within the update limit ([`crate::limits`]). An
+/// online run ([`survey_online`]) stores no updates and checks only the
+/// local map.
+pub fn check_survey_size(config: &MapConfig, radius: f64) -> Result<()> {
+    let l = crate::limits::current();
+    let cells = check_local_size(config, radius)?;
     l.check(
         crate::limits::Quantity::Updates,
         &format!(
             "`iterations` {} × up to {cells} cells per local map",
             config.iterations
         ),
-        crate::limits::Size::product(&[config.iterations as u64, cells as u64]),
+        crate::limits::Size::product(&[config.iterations as u64, cells]),
     )?;
     Ok(())
 }
 
-/// Runs the robot in `arena` for `config.iterations` sensing iterations and
-/// turns every reading into a local map with `model` (one batched call per
-/// reading). `progress` is called after every iteration with its number.
-pub fn survey<M: InverseModel>(
+/// One sensing iteration as the loop hands it on: its local map (bounded
+/// readings, [`crate::fusion::bound`]), the true pose and the pose used.
+pub struct Sensed<'a> {
+    pub cells: &'a [usize],
+    pub p: &'a [f64],
+    pub true_pose: Pose,
+    pub pose: Pose,
+}
+
+/// What a run reports besides its local maps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunStats {
+    pub spec: GridSpec,
+    /// Steps whose translation a wall blocked.
+    pub collisions: u64,
+    /// Mean distance between the pose used for mapping and the true one (m).
+    pub mean_pose_error_m: f64,
+}
+
+/// The loop of Fig. 17 up to the local map: runs the robot in `arena` for
+/// `config.iterations` sensing iterations, turns every reading into a
+/// local map with `model` (one batched call per reading), bounds it, and
+/// hands it to `visit` with the iteration number.
+pub fn explore<M: InverseModel>(
     arena: &Arena,
     model: &M,
     config: &MapConfig,
-    mut progress: impl FnMut(usize),
-) -> Result<Survey> {
+    mut visit: impl FnMut(usize, Sensed<'_>),
+) -> Result<RunStats> {
     let spec = config.grid_spec(arena)?;
     let radius = model.radius_m();
-    check_survey_size(config, radius)?;
+    check_local_size(config, radius)?;
     let start = random_free_pose(arena, 0.02, &mut rng_for(config.seed, stream::START))?;
     let mut robot = Explorer::new(
         arena,
@@ -284,15 +316,7 @@ pub fn survey<M: InverseModel>(
         config.explore,
         config.seed,
     );
-    let mut local = Vec::new();
-    let mut out = Survey {
-        spec,
-        local_maps: Vec::with_capacity(config.iterations),
-        true_path: Vec::with_capacity(config.iterations),
-        estimated_path: Vec::with_capacity(config.iterations),
-        collisions: 0,
-        mean_pose_error_m: 0.0,
-    };
+    let (mut cells, mut local) = (Vec::new(), Vec::new());
     let mut err_sum = 0.0;
     for it in 1..=config.iterations {
         let step = robot.step(arena);
@@ -306,17 +330,54 @@ pub fn survey<M: InverseModel>(
             PoseSource::Truth => step.true_pose,
         };
         err_sum += (pose.position() - step.true_pose.position()).norm();
-        let mut lm = LocalMap::default();
-        cells_in_reach(&spec, &pose, radius, &mut lm.cells, &mut local);
-        lm.p = crate::fusion::bound_readings(model.predict(&step.ir, &local));
-        out.local_maps.push(lm);
-        out.true_path.push(step.true_pose);
-        out.estimated_path.push(pose);
-        progress(it);
+        cells_in_reach(&spec, &pose, radius, &mut cells, &mut local);
+        let p = crate::fusion::bound_readings(model.predict(&step.ir, &local));
+        visit(
+            it,
+            Sensed {
+                cells: &cells,
+                p: &p,
+                true_pose: step.true_pose,
+                pose,
+            },
+        );
     }
-    out.collisions = robot.drive.collisions;
-    out.mean_pose_error_m = err_sum / config.iterations as f64;
-    Ok(out)
+    Ok(RunStats {
+        spec,
+        collisions: robot.drive.collisions,
+        mean_pose_error_m: err_sum / config.iterations as f64,
+    })
+}
+
+/// Runs [`explore`] and keeps every local map and both paths, so that
+/// several rules can be fused afterwards ([`Survey::fuse`]). Memory grows
+/// with the iterations; [`survey_online`] does not.
+pub fn survey<M: InverseModel>(
+    arena: &Arena,
+    model: &M,
+    config: &MapConfig,
+    mut progress: impl FnMut(usize),
+) -> Result<Survey> {
+    config.grid_spec(arena)?;
+    check_survey_size(config, model.radius_m())?;
+    let (mut local_maps, mut true_path, mut estimated_path) = (Vec::new(), Vec::new(), Vec::new());
+    let stats = explore(arena, model, config, |it, s| {
+        local_maps.push(LocalMap {
+            cells: s.cells.to_vec(),
+            p: s.p.to_vec(),
+        });
+        true_path.push(s.true_pose);
+        estimated_path.push(s.pose);
+        progress(it);
+    })?;
+    Ok(Survey {
+        spec: stats.spec,
+        local_maps,
+        true_path,
+        estimated_path,
+        collisions: stats.collisions,
+        mean_pose_error_m: stats.mean_pose_error_m,
+    })
 }
 
 /// What an online robot run leaves behind: every rule's evidence grid with
@@ -342,10 +403,10 @@ impl OnlineSurvey {
     }
 }
 
-/// The loop of [`survey`], but every local map is fused into one evidence
-/// grid per rule of `rules` as soon as it is read, then dropped, so memory
-/// does not grow with the iterations (the true path is kept only if
-/// `keep_path`). The per-update clamp is `config.clamp`.
+/// Runs [`explore`] and fuses every local map into one evidence grid per
+/// rule of `rules` as soon as it is read, then drops it, so memory does not
+/// grow with the iterations (the true path is kept only if `keep_path`).
+/// The per-update clamp is `config.clamp` (an ablation; `None` by default).
 pub fn survey_online<M: InverseModel>(
     arena: &Arena,
     model: &M,
@@ -354,57 +415,23 @@ pub fn survey_online<M: InverseModel>(
     keep_path: bool,
     mut progress: impl FnMut(usize),
 ) -> Result<OnlineSurvey> {
-    if !(config.resolution.is_finite() && config.resolution > 0.0) {
-        return Err(Error::invalid(format!(
-            "--resolution must be a positive number of metres, got {}",
-            config.resolution
-        )));
-    }
-    if config.iterations == 0 {
-        return Err(Error::invalid("--iterations must be at least 1"));
-    }
-    let spec = arena.grid_spec(config.resolution, config.margin_cells);
-    let start = random_free_pose(arena, 0.02, &mut rng_for(config.seed, stream::START))?;
-    let mut robot = Explorer::new(
-        arena,
-        start,
-        IrSensors::default(),
-        config.explore,
-        config.seed,
-    );
-    let radius = model.radius_m();
-    let (mut cells, mut local) = (Vec::new(), Vec::new());
-    let mut out = OnlineSurvey {
-        spec,
-        fusion: OnlineFusion::new(rules, spec.len(), config.clamp),
-        true_path: Vec::new(),
-        collisions: 0,
-        mean_pose_error_m: 0.0,
-    };
-    let mut err_sum = 0.0;
-    for it in 1..=config.iterations {
-        let step = robot.step(arena);
-        let mut estimate = step.estimate;
-        if config.calibrate_every > 0 && it % config.calibrate_every == 0 {
-            robot.calibrate();
-            estimate = step.true_pose;
-        }
-        let pose = match config.pose {
-            PoseSource::Odometry => estimate,
-            PoseSource::Truth => step.true_pose,
-        };
-        err_sum += (pose.position() - step.true_pose.position()).norm();
-        cells_in_reach(&spec, &pose, radius, &mut cells, &mut local);
-        let p = crate::fusion::bound_readings(model.predict(&step.ir, &local));
-        out.fusion.update(&cells, &p);
+    let len = config.grid_spec(arena)?.len();
+    let mut fusion = OnlineFusion::new(rules, len, config.clamp);
+    let mut true_path = Vec::new();
+    let stats = explore(arena, model, config, |it, s| {
+        fusion.update(s.cells, s.p);
         if keep_path {
-            out.true_path.push(step.true_pose);
+            true_path.push(s.true_pose);
         }
         progress(it);
-    }
-    out.collisions = robot.drive.collisions;
-    out.mean_pose_error_m = err_sum / config.iterations as f64;
-    Ok(out)
+    })?;
+    Ok(OnlineSurvey {
+        spec: stats.spec,
+        fusion,
+        true_path,
+        collisions: stats.collisions,
+        mean_pose_error_m: stats.mean_pose_error_m,
+    })
 }
 
 /// The whole Fig. 17 loop: [`survey`] then [`Survey::fuse`] with `rule`.

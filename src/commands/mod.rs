@@ -188,3 +188,9 @@ pub fn exit(result: Result<()>) -> std::process::ExitCode {
         }
     }
 }
+
+/// A map as `dir/<name>.pgm` + `.yaml` (ROS) and `.csv` (full precision).
+pub fn save_map_files(map: &crate::grid::ProbabilityGrid, dir: &Path, name: &str) -> Result<()> {
+    crate::grid::save_map(map, dir, name)?;
+    crate::io::write_string(&dir.join(format!("{name}.csv")), &crate::grid::to_csv(map))
+}

@@ -3,7 +3,10 @@
 //! free space, route evaluation on a built map, result rows, and the
 //! renderer of their tables ([`report`]).
 
+pub mod frontier;
+pub mod regimes;
 pub mod report;
+pub mod sweep;
 pub mod table1;
 pub mod table2;
 
@@ -256,7 +259,8 @@ pub fn route_totals(routes: &[Vec<(usize, usize)>], dist: &Grid<f64>) -> RouteTo
     t
 }
 
-/// One row of `table1.csv` / `table2.csv`.
+/// One row of `table1.csv` / `table2.csv`: the paper's four numbers, then
+/// the map's diagnostics ([`crate::diagnostics`]).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ResultRow {
     pub method: String,
@@ -266,6 +270,43 @@ pub struct ResultRow {
     pub sum_alpha_d: Option<f64>,
     pub fitness: f64,
     pub augmented_occupancy: f64,
+    pub coverage: f64,
+    pub updates_median: f64,
+    pub conflict_share: f64,
+    pub fitness_observed: f64,
+    pub cross_entropy: f64,
+    /// Empty for maps not planned on.
+    pub routes_through_obstacles: Option<usize>,
+    pub route_unobserved_share: Option<f64>,
+}
+
+impl ResultRow {
+    /// A row from a map's scores and diagnostics; `totals` is `None` for a
+    /// map not planned on (whose route diagnostics are then left empty).
+    pub fn new(
+        method: String,
+        seed: u64,
+        totals: Option<RouteTotals>,
+        scores: &crate::metrics::MapScores,
+        d: &crate::diagnostics::Diagnostics,
+    ) -> ResultRow {
+        let planned = totals.is_some();
+        ResultRow {
+            method,
+            seed,
+            sum_len_m: totals.map(|t| t.sum_len_m),
+            sum_alpha_d: totals.map(|t| t.sum_alpha_d),
+            fitness: scores.fitness,
+            augmented_occupancy: scores.augmented_occupancy,
+            coverage: d.coverage,
+            updates_median: d.updates_median,
+            conflict_share: d.conflict_share,
+            fitness_observed: d.fitness_observed,
+            cross_entropy: d.cross_entropy,
+            routes_through_obstacles: planned.then_some(d.routes_through_obstacles),
+            route_unobserved_share: planned.then_some(d.route_unobserved_share),
+        }
+    }
 }
 
 #[cfg(test)]

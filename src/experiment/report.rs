@@ -117,6 +117,56 @@ pub const COLUMNS: [Column; 4] = [
     },
 ];
 
+/// The diagnostics of a result row ([`crate::diagnostics`]), in CSV order.
+pub const DIAGNOSTICS: [Column; 7] = [
+    Column {
+        header: "coverage",
+        value: |r| Some(r.coverage),
+    },
+    Column {
+        header: "updates (median)",
+        value: |r| Some(r.updates_median),
+    },
+    Column {
+        header: "conflict share",
+        value: |r| Some(r.conflict_share),
+    },
+    Column {
+        header: "fitness (observed)",
+        value: |r| Some(r.fitness_observed),
+    },
+    Column {
+        header: "cross-entropy",
+        value: |r| Some(r.cross_entropy),
+    },
+    Column {
+        header: "routes through obstacles",
+        value: |r| r.routes_through_obstacles.map(|n| n as f64),
+    },
+    Column {
+        header: "route unobserved share",
+        value: |r| r.route_unobserved_share,
+    },
+];
+
+/// The diagnostics table of a results markdown: one row per method, mean ±
+/// 95 % CI of every [`DIAGNOSTICS`] column.
+pub fn diagnostics_table(rows: &[ResultRow]) -> String {
+    let mut headers = vec!["method"];
+    headers.extend(DIAGNOSTICS.iter().map(|c| c.header));
+    let body: Vec<Vec<String>> = methods(rows)
+        .iter()
+        .map(|m| {
+            let mut row = vec![m.to_string()];
+            for (c, d) in DIAGNOSTICS.iter().zip([3, 1, 3, 4, 4, 1, 3]) {
+                row.push(format_ci(&values_of(rows, m, c), d));
+            }
+            row
+        })
+        .collect();
+    markdown_table(&headers, &body)
+}
+
 /// The result rows as CSV bytes (header, then one line per row).
 pub fn rows_csv(path: &Path, rows: &[ResultRow]) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -353,6 +403,13 @@ mod tests {
             sum_alpha_d: len,
             fitness,
             augmented_occupancy: 10.0,
+            coverage: 0.5,
+            updates_median: 3.0,
+            conflict_share: 0.25,
+            fitness_observed: fitness,
+            cross_entropy: 0.3,
+            routes_through_obstacles: len.map(|_| 1),
+            route_unobserved_share: len.map(|_| 0.1),
         }
     }
 
@@ -377,10 +434,14 @@ mod tests {
         crate::io::write_atomic(&p, &rows_csv(&p, &rows).unwrap()).unwrap();
         let text = std::fs::read_to_string(&p).unwrap();
         assert!(
-            text.starts_with("method,seed,sum_len_m,sum_alpha_d,fitness,augmented_occupancy\n"),
+            text.starts_with(
+                "method,seed,sum_len_m,sum_alpha_d,fitness,augmented_occupancy,coverage,\
+                 updates_median,conflict_share,fitness_observed,cross_entropy,\
+                 routes_through_obstacles,route_unobserved_share\n"
+            ),
             "{text}"
         );
-        assert!(text.contains("fuzzy-dombi,1,,,0.7,10.0"), "{text}");
+        assert!(text.contains("fuzzy-dombi,1,,,0.7,10.0,0.5,3.0,0.25,0.7,0.3,,\n"), "{text}");
         assert_eq!(read_rows(&p).unwrap(), rows);
     }
 

@@ -26,16 +26,18 @@
 //! byte-identical CSV.
 
 use super::report::{
-    concordance, format_ci, markdown_table, means, ordering, paper_values, values_of, PaperRow,
-    COLUMNS, PAPER_TABLE1,
+    concordance, diagnostics_table, format_ci, markdown_table, means, ordering, paper_values,
+    values_of, PaperRow, COLUMNS, PAPER_TABLE1,
 };
+use crate::diagnostics::diagnose;
+use crate::fusion::CellCounters;
 use super::{check_unique, plan_routes, route_totals, Pair, PairsConfig, ResultRow};
 use crate::arena::Arena;
 use crate::error::{Error, Result};
 use crate::fusion::dempster::DempsterGrid;
 use crate::fusion::evidence::Clamp;
 use crate::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
-use crate::fusion::{EvidenceGrid, Rule, DEFAULT_CLAMP};
+use crate::fusion::{EvidenceGrid, Rule};
 use crate::grid::{Grid, GridSpec, ProbabilityGrid};
 use crate::khepera::Pose;
 use crate::metrics::perimeter_distances;
@@ -139,9 +141,9 @@ pub struct Table1Config {
     pub fuzzy_max_k: f64,
     /// λ of the Dombi union.
     pub dombi_lambda: f64,
-    /// Saturation bounds [lo, hi] of the Bayes/PINFO cells, as probabilities
-    /// (the fusion module's `DEFAULT_CLAMP`; [0, 1] turns saturation off).
-    pub clamp: Clamp,
+    /// Per-update clamp [lo, hi] of the Bayes/PINFO cells, as probabilities:
+    /// an **ablation**, off by default (e.g. `clamp = [0.001, 0.999]`).
+    pub clamp: Option<Clamp>,
     /// A* neighbourhood, 4 or 8.
     pub connectivity: Connectivity,
     /// The start/goal pairs.
@@ -167,7 +169,7 @@ impl Default for Table1Config {
             model: ModelConfig::default(),
             fuzzy_max_k: 1.0,
             dombi_lambda: 1.0,
-            clamp: DEFAULT_CLAMP,
+            clamp: None,
             connectivity: Connectivity::Eight,
             pairs: PairsConfig {
                 count: 30,
@@ -252,7 +254,7 @@ enum Builder {
 
 impl Builder {
     fn new(method: Method, config: &Table1Config, len: usize) -> Builder {
-        let evidence = |rule| Builder::Evidence(EvidenceGrid::new(rule, len, Some(config.clamp)));
+        let evidence = |rule| Builder::Evidence(EvidenceGrid::new(rule, len, config.clamp));
         match method {
             Method::FuzzyMax => Builder::Fuzzy(FuzzyGrid::new(FuzzyUnion::Max, len)),
             Method::FuzzyDombi => Builder::Fuzzy(FuzzyGrid::new(
@@ -298,15 +300,18 @@ pub fn sensing_poses(arena: &Arena, config: &Table1Config, seed: u64) -> Result<
         .collect()
 }
 
-/// Builds the maps of `config.methods` for one seed (in that order); `tick`
-/// is called once per sensing pose.
+/// Builds the maps of `config.methods` for one seed (in that order), with
+/// the per-cell counters of the readings (P of eq. 33 of the default sensor
+/// model, or of the fuzzy-MAX one if it is the only method); `tick` is
+/// called once per sensing pose.
 pub fn build_maps(
     arena: &Arena,
     spec: GridSpec,
     config: &Table1Config,
     seed: u64,
     mut tick: impl FnMut(),
-) -> Result<Vec<(Method, ProbabilityGrid)>> {
+) -> Result<(Vec<(Method, ProbabilityGrid)>, CellCounters)> {
+    let mut counters = CellCounters::new(spec.len());
     let ring = SonarRing::new(config.sonar)?;
     let model = SensorModel::new(config.model);
     let max_model = SensorModel::new(config.model.with_k(config.fuzzy_max_k));
@@ -335,16 +340,21 @@ pub fn build_maps(
                     &update
                 });
             }
+            let counted = if needs_default { &update } else { &max_update };
+            counted
+                .iter()
+                .for_each(|c| counters.record(c.index, c.probability()));
         }
         tick();
     }
-    Ok(builders
+    let maps = builders
         .into_iter()
         .map(|(m, b)| {
             let data = b.probabilities();
             (m, Grid { spec, data })
         })
-        .collect())
+        .collect();
+    Ok((maps, counters))
 }
 
 /// A route's cells (row 0 at the bottom).
@@ -360,6 +370,8 @@ pub struct Table1Report {
     pub crossings: Vec<Option<usize>>,
     /// The start/goal pairs used (also in `pairs.json`).
     pub pairs: Vec<Pair>,
+    /// Every map: (method, seed, map), for `maps/<method>-seed<k>.csv`.
+    pub maps: Vec<(Method, u64, ProbabilityGrid)>,
     /// The maps of the first seed with their routes (cells, row 0 at the
     /// bottom; none for maps not planned on), in `config.methods` order.
     pub first_seed: Vec<(Method, ProbabilityGrid, Vec<Route>)>,
@@ -393,9 +405,10 @@ pub fn run_table1(
     let mut rows = Vec::new();
     let mut crossings = Vec::new();
     let mut first_seed = Vec::new();
+    let mut all_maps = Vec::new();
     for (k, &seed) in seeds.iter().enumerate() {
         progress.message(&format!("table1 seed {seed}"));
-        let maps = build_maps(&arena, spec, config, seed, || progress.advance(1))?;
+        let (maps, counters) = build_maps(&arena, spec, config, seed, || progress.advance(1))?;
         for (method, map) in maps {
             let scores = score_map(&map, &ideal)?;
             let routes = if method.planned() {
@@ -404,20 +417,16 @@ pub fn run_table1(
                 Vec::new()
             };
             let totals = method.planned().then(|| route_totals(&routes, &dist));
-            crossings.push(method.planned().then(|| {
-                routes
-                    .iter()
-                    .filter(|r| r.iter().any(|&(c, row)| ideal.get(c, row).is_occupied()))
-                    .count()
-            }));
-            rows.push(ResultRow {
-                method: method.name().to_string(),
+            let d = diagnose(&map, &ideal, &counters, &routes)?;
+            crossings.push(method.planned().then_some(d.routes_through_obstacles));
+            rows.push(ResultRow::new(
+                method.name().to_string(),
                 seed,
-                sum_len_m: totals.map(|t| t.sum_len_m),
-                sum_alpha_d: totals.map(|t| t.sum_alpha_d),
-                fitness: scores.fitness,
-                augmented_occupancy: scores.augmented_occupancy,
-            });
+                totals,
+                &scores,
+                &d,
+            ));
+            all_maps.push((method, seed, map.clone()));
             if k == 0 {
                 first_seed.push((method, map, routes));
             }
@@ -431,6 +440,7 @@ pub fn run_table1(
         rows,
         crossings,
         pairs,
+        maps: all_maps,
         first_seed,
         ideal: crate::arena::ideal_probabilities(&ideal),
         markdown,
@@ -500,7 +510,7 @@ fn render_markdown(
         "Sonar: robot radius {} m, beam ±{}° ({} rays), range {}–{} m, noise {}·r + {} m, \
          specular miss p = {} beyond {}° incidence (multipath {}). \
          Model: k_E = {}, k_O = {}, Δr = {} m, ρv = {} m, θmax = {}° (fuzzy MAX: k_E = k_O = {}); Dombi λ = {}; \
-         Bayes/PINFO cells saturate at P ∈ [{}, {}].\n\n",
+         Bayes/PINFO readings P ∈ [{}, {}] by eq. (33); per-update clamp (ablation): {}.\n\n",
         s.robot_radius_m,
         s.beam_half_angle_deg,
         s.rays_per_beam,
@@ -518,8 +528,11 @@ fn render_markdown(
         m.theta_max_deg,
         config.fuzzy_max_k,
         config.dombi_lambda,
-        config.clamp.lo,
-        config.clamp.hi
+        0.5 * (1.0 - m.k_e),
+        0.5 * (1.0 + m.k_o),
+        config
+            .clamp
+            .map_or("none".to_string(), |c| format!("[{}, {}]", c.lo, c.hi))
     ));
     md.push_str(&format!(
         "Ours: mean ± 95 % CI over {} seed(s) (Student's t). Paper: its Table 1, **for orientation only** — \
@@ -529,6 +542,10 @@ fn render_markdown(
         free_cells
     ));
     md.push_str(&markdown_table(&headers, &table_rows));
+    md.push_str(&format!(
+        "\nDiagnostics (mean ± 95 % CI; coverage, updates and conflicts are the same for every method):\n\n{}",
+        diagnostics_table(rows)
+    ));
     md.push_str("\nWhat the orderings show (ours, then the paper's; pairwise agreement with the paper):\n\n");
     let notes = [
         ("Σ Len", false, "shorter routes first"),

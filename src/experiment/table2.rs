@@ -5,20 +5,18 @@
 //! map — is the same for all rules: only the fusion differs.
 
 use super::report::{
-    markdown_table, means, ordering, paired_rows, significant_vs, summary_rows, COLUMNS,
-    PAPER_TABLE2,
+    diagnostics_table, markdown_table, means, ordering, paired_rows, significant_vs,
+    summary_rows, COLUMNS, PAPER_TABLE2,
 };
-use super::{check_unique, plan_routes, route_totals, Pair, PairsConfig, ResultRow};
+use super::sweep::{execute, Axes, Keep, Plan, Shard, SweepOutput, SweepRow};
+use super::{check_unique, Pair, PairsConfig, ResultRow};
 use crate::arena::Arena;
 use crate::error::{Error, Result};
 use crate::fusion::Rule;
-use crate::grid::ProbabilityGrid;
-use crate::khepera::Pose;
-use crate::mapping::{survey, InverseModel, MapConfig, PoseSource};
-use crate::metrics::{perimeter_distances, score_map, MapScores};
+use crate::mapping::{InverseModel, MapConfig, PoseSource};
+use crate::metrics::{score_map, MapScores};
 use crate::planning::Connectivity;
 use crate::progress::Progress;
-use crate::rng::stream;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -36,6 +34,10 @@ pub struct Table2Config {
     pub rules: Vec<Rule>,
     /// A* neighbourhood.
     pub connectivity: Connectivity,
+    /// Base cost λ of the route cost Σ (λ + μ); 0 is the paper's eq. (27).
+    pub base_cost: f64,
+    /// Floor under μ when A* reads a map, the same for every rule (0: none).
+    pub mu_floor: f64,
     /// One mapping run's settings (its `seed` is set per experiment seed).
     #[serde(flatten)]
     pub map: MapConfig,
@@ -50,6 +52,8 @@ impl Default for Table2Config {
             dataset: None,
             rules: crate::fusion::pinfo::DEFAULT_RULES.to_vec(),
             connectivity: Connectivity::Eight,
+            base_cost: 0.0,
+            mu_floor: 0.0,
             map: MapConfig::default(),
             pairs: PairsConfig {
                 count: 30,
@@ -75,99 +79,65 @@ impl Table2Config {
     /// Checks every setting; errors name the field.
     pub fn validate(&self) -> Result<()> {
         check_unique("rules", &self.rules, Rule::name)?;
+        self.plan().axes.validate()?;
+        if !(0.0..=1.0).contains(&self.mu_floor) {
+            return Err(Error::field(
+                "mu_floor",
+                format!("must be in [0, 1], got {}", self.mu_floor),
+            ));
+        }
         self.map.validate()?;
         self.pairs.validate()
     }
+
+    /// The experiment as a sweep: one regime, one λ.
+    pub fn plan(&self) -> Plan {
+        Plan {
+            arena: self.arena.clone(),
+            map: self.map.clone(),
+            rules: self.rules.clone(),
+            axes: Axes::single(&self.map, self.base_cost),
+            pairs: self.pairs.clone(),
+            connectivity: self.connectivity,
+            mu_floor: self.mu_floor,
+        }
+    }
 }
 
-/// A map of the first seed, with what is drawn on it.
-#[derive(Clone, Debug)]
-pub struct SeedMap {
-    pub method: String,
-    pub seed: u64,
-    pub map: ProbabilityGrid,
-    /// A* routes (cells, row 0 at the bottom), one per pair.
-    pub routes: Vec<Vec<(usize, usize)>>,
-    /// The robot's true path.
-    pub path: Vec<Pose>,
-}
-
-/// What [`run`] produced.
+/// What [`report`] produced.
 #[derive(Clone, Debug)]
 pub struct Table2Report {
     /// One row per seed and rule (seed-major), as in `table2.csv`.
     pub rows: Vec<ResultRow>,
-    pub pairs: Vec<Pair>,
-    /// The maps of the first seed, one per rule.
-    pub first_seed: Vec<SeedMap>,
     /// The uninformed map's (all 1/2) scores.
     pub uninformed: MapScores,
     /// The text of `table2.md`.
     pub markdown: String,
 }
 
-/// Runs the experiment for `seeds` with `model`.
-pub fn run<M: InverseModel>(
+/// Runs the experiment (the units of `shard`, all if `None`) for `seeds`
+/// with `model`, keeping every map (for `maps/<method>-seed<k>.csv`).
+pub fn run<M: InverseModel + Sync>(
     config: &Table2Config,
     model: &M,
     seeds: &[u64],
-    progress: &dyn Progress,
-) -> Result<Table2Report> {
+    shard: Option<Shard>,
+    threads: Option<usize>,
+    progress: &(dyn Progress + Sync),
+) -> Result<(SweepOutput, Vec<Pair>)> {
     config.validate()?;
-    if seeds.is_empty() {
-        return Err(Error::field("seeds", "must be at least 1"));
-    }
+    execute(&config.plan(), model, seeds, shard, threads, Keep::All, progress)
+}
+
+/// The tables of the sweep rows of a whole run (or of merged shards).
+pub fn report(config: &Table2Config, seeds: &[u64], rows: &[SweepRow]) -> Result<Table2Report> {
     let arena = Arena::load(&config.arena)?;
     let spec = config.map.grid_spec(&arena)?;
-    let pairs = config.pairs.pairs(&arena, spec, stream::TABLE2_PAIRS)?;
-    let ideal = arena.ideal_map(spec);
-    let dist = perimeter_distances(&ideal);
-    let rules = &config.rules;
-    progress.start(
-        (seeds.len() * (config.map.iterations + rules.len())) as u64,
-        "table2",
-    );
-    let mut rows = Vec::new();
-    let mut first_seed = Vec::new();
-    for (k, &seed) in seeds.iter().enumerate() {
-        progress.message(&format!("seed {seed}"));
-        let map_cfg = MapConfig {
-            seed,
-            ..config.map.clone()
-        };
-        let s = survey(&arena, model, &map_cfg, |_| progress.advance(1))?;
-        for rule in rules {
-            let map = s.fuse(*rule, map_cfg.clamp);
-            let routes = plan_routes(&map, &pairs, config.connectivity)?;
-            let totals = route_totals(&routes, &dist);
-            let scores = score_map(&map, &ideal)?;
-            rows.push(ResultRow {
-                method: rule.name(),
-                seed,
-                sum_len_m: Some(totals.sum_len_m),
-                sum_alpha_d: Some(totals.sum_alpha_d),
-                fitness: scores.fitness,
-                augmented_occupancy: scores.augmented_occupancy,
-            });
-            if k == 0 {
-                first_seed.push(SeedMap {
-                    method: rule.name(),
-                    seed,
-                    map,
-                    routes,
-                    path: s.true_path.clone(),
-                });
-            }
-            progress.advance(1);
-        }
-    }
-    progress.finish();
-    let uninformed = score_map(&crate::grid::Grid::filled(spec, 0.5), &ideal)?;
-    let markdown = markdown(config, seeds, &rows, pairs.len(), &uninformed);
+    let uninformed = score_map(&crate::grid::Grid::filled(spec, 0.5), &arena.ideal_map(spec))?;
+    let rows: Vec<ResultRow> = rows.iter().map(SweepRow::result_row).collect();
+    let markdown = markdown(config, seeds, &rows, config.pairs.count, &uninformed);
     Ok(Table2Report {
         rows,
-        pairs,
-        first_seed,
         uninformed,
         markdown,
     })
@@ -225,6 +195,7 @@ fn markdown(
          {} A* routes ({}-connected), seeds {:?}. Mean ± 95 % confidence interval over seeds (Student's t).\n\n\
          ## Ours\n\n{}\n\
          ## Paired differences (same robot run per seed, only the fusion differs)\n\n{}\n\
+         ## Diagnostics (what the scores rest on; coverage, updates and conflicts are the same for every rule)\n\n{}\n\
          ## The paper's Table 2 (real Khepera, different arena; for orientation only)\n\n{}\n\
          ## What the orderings show\n\n{orderings}",
         config.arena,
@@ -240,6 +211,7 @@ fn markdown(
         seeds,
         markdown_table(&headers, &ours),
         markdown_table(&headers, &paired_rows(rows, base, DIGITS)),
+        diagnostics_table(rows),
         markdown_table(&headers, &paper),
     )
 }

@@ -6,6 +6,7 @@ pub mod arena;
 pub mod calibration;
 pub mod evaluate;
 pub mod experiment;
+pub mod frontier;
 pub mod ir;
 pub mod local_maps;
 pub mod map;
