@@ -241,7 +241,7 @@ pub fn cells_in_reach(
 /// map of `radius` at the map's resolution covers at most (2⌈R/res⌉ + 1)²
 /// cells, within the local-map limit ([`crate::limits`]). Returns that
 /// bound.
-pub fn check_local_size(config: &MapConfig, radius: f64) -> Result<u64> {
+pub fn check_local_size(config: &MapConfig, radius: f64) -> Result<usize> {
     let l = crate::limits::current();
     let side = crate::limits::count((radius / config.resolution).ceil())
         .and_then(|n| n.checked_mul(2)?.checked_add(1))
@@ -271,7 +271,7 @@ pub fn check_survey_size(config: &MapConfig, radius: f64) -> Result<()> {
             "`iterations` {} × up to {cells} cells per local map",
             config.iterations
         ),
-        crate::limits::Size::product(&[config.iterations as u64, cells]),
+        crate::limits::Size::product(&[config.iterations as u64, cells as u64]),
     )?;
     Ok(())
 }

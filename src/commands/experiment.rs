@@ -9,21 +9,20 @@
 use super::{mapping_model, Bar};
 use crate::arena::Arena;
 use crate::error::{Error, Result};
-use crate::experiment::report::rows_csv;
-use crate::experiment::table1::{run_table1, Table1Config};
-use crate::experiment::table2::{self, Table2Config};
-use crate::limits::{self, Quantity, Size};
-use crate::plot::map::{cells_to_world, plot_map, Overlay};
 use crate::experiment::frontier::{self, FrontierConfig};
 use crate::experiment::regimes::{self, RegimesConfig};
+use crate::experiment::report::rows_csv;
 use crate::experiment::sweep::{
     self, merge_rows, read_rows_csv, units, KeptMap, Plan, Shard, SweepOutput, SweepRow,
 };
+use crate::experiment::table1::{run_table1, Table1Config};
 use crate::experiment::table2::{self, Table2Config};
+use crate::plot::map::{cells_to_world, plot_map, Overlay};
+use crate::limits::{self, Quantity, Size};
 use crate::plot::PALETTE;
 use crate::staged::StagedDir;
-use serde::{Deserialize, Serialize};
 use clap::{Args, Subcommand};
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 #[derive(Subcommand)]
@@ -285,7 +284,12 @@ fn run_sweep(a: &SweepArgs, experiment: Experiment, default_seeds: usize) -> Res
                 &out.join("timing.json"),
                 &serde_json::json!({ "seconds_total": secs, "seeds": seeds.len() }),
             )?;
-            eprintln!("{}: {} seeds in {secs:.1} s; wrote {}", experiment.name(), seeds.len(), out.display());
+            eprintln!(
+                "{}: {} seeds in {secs:.1} s; wrote {}",
+                experiment.name(),
+                seeds.len(),
+                out.display()
+            );
         }
     }
     Ok(())
@@ -332,7 +336,11 @@ fn finish(experiment: &Experiment, seeds: &[u64], rows: &[SweepRow], out: &Path)
         Experiment::Frontier(config) => {
             crate::io::write_json(&out.join("config.json"), config)?;
             for (k, &lambda) in config.base_cost.iter().enumerate() {
-                let at: Vec<SweepRow> = rows.iter().filter(|r| r.base_cost == lambda).cloned().collect();
+                let at: Vec<SweepRow> = rows
+                    .iter()
+                    .filter(|r| r.base_cost == lambda)
+                    .cloned()
+                    .collect();
                 let dir = if k == 0 {
                     out.to_path_buf()
                 } else {
@@ -340,16 +348,25 @@ fn finish(experiment: &Experiment, seeds: &[u64], rows: &[SweepRow], out: &Path)
                 };
                 let csv = dir.join("frontier.csv");
                 crate::io::write_atomic(&csv, &frontier::frontier_csv(&csv, &at)?)?;
-                let title = format!("P^-q frontier, λ = {lambda} ({} seeds, mean ± 95 % CI)", seeds.len());
+                let title = format!(
+                    "P^-q frontier, λ = {lambda} ({} seeds, mean ± 95 % CI)",
+                    seeds.len()
+                );
                 crate::plot::frontier::plot_frontier(&at, &title, &dir.join("frontier.png"))?;
             }
-            crate::io::write_string(&out.join("frontier.md"), &frontier::markdown(config, seeds, rows))
+            crate::io::write_string(
+                &out.join("frontier.md"),
+                &frontier::markdown(config, seeds, rows),
+            )
         }
         Experiment::Regimes(config) => {
             crate::io::write_json(&out.join("config.json"), config)?;
             let csv = out.join("regimes.csv");
             crate::io::write_atomic(&csv, &sweep::rows_csv(&csv, rows)?)?;
-            crate::io::write_string(&out.join("regimes.md"), &regimes::markdown(config, seeds, rows))
+            crate::io::write_string(
+                &out.join("regimes.md"),
+                &regimes::markdown(config, seeds, rows),
+            )
         }
     }
 }
@@ -390,5 +407,11 @@ fn plot_first(config: &Table2Config, arena: &Arena, m: &KeptMap, out: &Path) -> 
         "{} map, seed {} ({} iterations)",
         m.method, m.seed, config.map.iterations
     );
-    plot_map(&m.map, Some(arena), &title, &overlays, &out.join(format!("map-{}.png", m.method)))
+    plot_map(
+        &m.map,
+        Some(arena),
+        &title,
+        &overlays,
+        &out.join(format!("map-{}.png", m.method)),
+    )
 }

@@ -48,7 +48,9 @@ impl Default for FrontierConfig {
             arena: t2.arena,
             model: None,
             dataset: None,
-            q: vec![0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.5, 2.0, 3.0, 4.0],
+            q: vec![
+                0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.5, 2.0, 3.0, 4.0,
+            ],
             rules: crate::fusion::pinfo::DEFAULT_RULES.to_vec(),
             tbayes: vec![0.5, 0.25, 0.1],
             base_cost: vec![0.0, 0.01],
@@ -71,11 +73,14 @@ impl FrontierConfig {
     pub fn all_rules(&self) -> Result<Vec<Rule>> {
         let mut rules = self.rules.clone();
         for &q in &self.q {
-            rules.push(Rule::parse(&format!("pow:{q}")).map_err(|e| Error::field("q", e.to_string()))?);
+            rules.push(
+                Rule::parse(&format!("pow:{q}")).map_err(|e| Error::field("q", e.to_string()))?,
+            );
         }
         for &w in &self.tbayes {
             rules.push(
-                Rule::parse(&format!("tbayes:{w}")).map_err(|e| Error::field("tbayes", e.to_string()))?,
+                Rule::parse(&format!("tbayes:{w}"))
+                    .map_err(|e| Error::field("tbayes", e.to_string()))?,
             );
         }
         super::check_unique("rules", &rules, Rule::name)?;
@@ -104,12 +109,18 @@ impl FrontierConfig {
 
     pub fn validate(&self) -> Result<()> {
         if self.rules.first() != Some(&Rule::Bayes { prior: 0.5 }) {
-            return Err(Error::field("rules", "must start with `bayes`, the baseline"));
+            return Err(Error::field(
+                "rules",
+                "must start with `bayes`, the baseline",
+            ));
         }
         self.all_rules()?;
         self.axes().validate()?;
         if !(0.0..=1.0).contains(&self.mu_floor) {
-            return Err(Error::field("mu_floor", format!("must be in [0, 1], got {}", self.mu_floor)));
+            return Err(Error::field(
+                "mu_floor",
+                format!("must be in [0, 1], got {}", self.mu_floor),
+            ));
         }
         self.map.validate()?;
         self.pairs.validate()
@@ -124,7 +135,7 @@ pub fn q_of(rule: &Rule) -> Option<f64> {
         Rule::J2 => Some(1.0),
         Rule::J3 => Some(1.1),
         Rule::J4 => Some(2.0),
-        Rule::Bayes { prior } if prior == 0.5 => Some(0.0),
+        Rule::Bayes { prior: 0.5 } => Some(0.0),
         _ => None,
     }
 }
@@ -170,15 +181,20 @@ impl FrontierRow {
     }
 }
 
+/// One number of a row.
+pub type Metric = fn(&SweepRow) -> f64;
+
 /// The quantities the frontier reports: header, digits, value.
-pub const METRICS: [(&str, usize, fn(&SweepRow) -> f64); 7] = [
+pub const METRICS: [(&str, usize, Metric); 7] = [
     ("Σ Len (m)", 2, |r| r.sum_len_m),
     ("Σ α_d", 1, |r| r.sum_alpha_d),
     ("fitness", 4, |r| r.fitness),
     ("a_O", 0, |r| r.augmented_occupancy),
     ("fitness (observed)", 4, |r| r.fitness_observed),
     ("cross-entropy", 4, |r| r.cross_entropy),
-    ("routes through obstacles", 2, |r| r.routes_through_obstacles as f64),
+    ("routes through obstacles", 2, |r| {
+        r.routes_through_obstacles as f64
+    }),
 ];
 
 /// The methods of `rows`, in first-seen order.
@@ -193,18 +209,18 @@ pub fn methods(rows: &[SweepRow]) -> Vec<&str> {
 }
 
 /// Values of `f` for `method`, in row (seed) order.
-pub fn values(rows: &[SweepRow], method: &str, f: fn(&SweepRow) -> f64) -> Vec<f64> {
+pub fn values(rows: &[SweepRow], method: &str, f: Metric) -> Vec<f64> {
     rows.iter().filter(|r| r.method == method).map(f).collect()
 }
 
 /// Per-seed differences method − baseline of `f` (same unit, same λ).
-pub fn paired(rows: &[SweepRow], method: &str, baseline: &str, f: fn(&SweepRow) -> f64) -> Vec<f64> {
+pub fn paired(rows: &[SweepRow], method: &str, baseline: &str, f: Metric) -> Vec<f64> {
     rows.iter()
         .filter(|r| r.method == method)
         .filter_map(|r| {
-            let b = rows.iter().find(|x| {
-                x.method == baseline && x.unit == r.unit && x.base_cost == r.base_cost
-            })?;
+            let b = rows
+                .iter()
+                .find(|x| x.method == baseline && x.unit == r.unit && x.base_cost == r.base_cost)?;
             Some(f(r) - f(b))
         })
         .collect()
@@ -213,7 +229,11 @@ pub fn paired(rows: &[SweepRow], method: &str, baseline: &str, f: fn(&SweepRow) 
 /// "mean ± ci", with `*` when the 95 % CI excludes 0.
 pub fn marked_ci(d: &[f64], digits: usize) -> String {
     let (m, h) = mean_ci95(d);
-    let star = if h.is_finite() && m.abs() > h { " *" } else { "" };
+    let star = if h.is_finite() && m.abs() > h {
+        " *"
+    } else {
+        ""
+    };
     format!("{}{star}", format_ci(d, digits))
 }
 
@@ -241,7 +261,11 @@ pub fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[SweepRow]) -> St
     let mut headers = vec!["method", "q"];
     headers.extend(METRICS.iter().map(|m| m.0));
     for &lambda in &config.base_cost {
-        let at: Vec<SweepRow> = rows.iter().filter(|r| r.base_cost == lambda).cloned().collect();
+        let at: Vec<SweepRow> = rows
+            .iter()
+            .filter(|r| r.base_cost == lambda)
+            .cloned()
+            .collect();
         let q_text = |m: &str| {
             Rule::parse(m)
                 .ok()
@@ -252,7 +276,11 @@ pub fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[SweepRow]) -> St
             .iter()
             .map(|m| {
                 let mut row = vec![m.to_string(), q_text(m)];
-                row.extend(METRICS.iter().map(|(_, d, f)| format_ci(&values(&at, m, *f), *d)));
+                row.extend(
+                    METRICS
+                        .iter()
+                        .map(|(_, d, f)| format_ci(&values(&at, m, *f), *d)),
+                );
                 row
             })
             .collect();
@@ -261,7 +289,11 @@ pub fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[SweepRow]) -> St
             .filter(|m| **m != base)
             .map(|m| {
                 let mut row = vec![format!("{m} − {base}"), q_text(m)];
-                row.extend(METRICS.iter().map(|(_, d, f)| marked_ci(&paired(&at, m, &base, *f), *d)));
+                row.extend(
+                    METRICS
+                        .iter()
+                        .map(|(_, d, f)| marked_ci(&paired(&at, m, &base, *f), *d)),
+                );
                 row
             })
             .collect();

@@ -79,7 +79,10 @@ impl RegimesConfig {
         super::check_unique("rules", &self.rules, Rule::name)?;
         self.axes.validate()?;
         if !(0.0..=1.0).contains(&self.mu_floor) {
-            return Err(Error::field("mu_floor", format!("must be in [0, 1], got {}", self.mu_floor)));
+            return Err(Error::field(
+                "mu_floor",
+                format!("must be in [0, 1], got {}", self.mu_floor),
+            ));
         }
         self.map.validate()?;
         self.pairs.validate()
@@ -92,7 +95,10 @@ fn regime_name(r: &Regime) -> String {
     } else {
         format!("every {}", r.calibrate_every)
     };
-    format!("calibration {cal}, {} iterations, slip × {}", r.iterations, r.slip_scale)
+    format!(
+        "calibration {cal}, {} iterations, slip × {}",
+        r.iterations, r.slip_scale
+    )
 }
 
 /// `regimes.md`: for every regime and λ, coverage and conflict share, and

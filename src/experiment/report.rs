@@ -441,7 +441,10 @@ mod tests {
             ),
             "{text}"
         );
-        assert!(text.contains("fuzzy-dombi,1,,,0.7,10.0,0.5,3.0,0.25,0.7,0.3,,\n"), "{text}");
+        assert!(
+            text.contains("fuzzy-dombi,1,,,0.7,10.0,0.5,3.0,0.25,0.7,0.3,,\n"),
+            "{text}"
+        );
         assert_eq!(read_rows(&p).unwrap(), rows);
     }
 

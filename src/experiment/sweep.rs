@@ -6,9 +6,8 @@
 //! - Every rule is fused online on the unit's readings (paired: only the
 //!   rule differs), every map is scored and planned on once per base cost λ,
 //!   and each (unit, λ, rule) gives one [`SweepRow`].
-//! - Units run in parallel (scoped threads taking the next unit from a
-//!   shared counter) and are collected by index, so the rows do not depend
-//!   on the thread count. `--shard I/N` runs the units with
+//! - Units run in parallel (rayon, one task per unit) and are collected by
+//!   index, so the rows do not depend on the thread count. `--shard I/N` runs the units with
 //!   `index mod N = I − 1`; [`merge_rows`] puts shards back in unit order,
 //!   so merged shards equal the unsharded run row for row.
 
@@ -65,10 +64,18 @@ impl Axes {
         if let Some(i) = self.iterations.iter().find(|&&i| i == 0) {
             return Err(Error::field("iterations", format!("must be >= 1, got {i}")));
         }
-        if let Some(s) = self.slip_scale.iter().find(|s| !(s.is_finite() && **s >= 0.0)) {
+        if let Some(s) = self
+            .slip_scale
+            .iter()
+            .find(|s| !(s.is_finite() && **s >= 0.0))
+        {
             return Err(Error::field("slip_scale", format!("must be >= 0, got {s}")));
         }
-        if let Some(l) = self.base_cost.iter().find(|l| !(l.is_finite() && **l >= 0.0)) {
+        if let Some(l) = self
+            .base_cost
+            .iter()
+            .find(|l| !(l.is_finite() && **l >= 0.0))
+        {
             return Err(Error::field("base_cost", format!("must be >= 0, got {l}")));
         }
         Ok(())
@@ -266,33 +273,23 @@ pub fn run<M: InverseModel + Sync>(
         .grid_spec(setup.map.resolution, setup.map.margin_cells);
     let ideal = setup.arena.ideal_map(spec);
     let dist = crate::metrics::perimeter_distances(&ideal);
-    let threads = threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
-        .clamp(1, mine.len().max(1));
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let slots: Vec<std::sync::Mutex<Option<Result<SweepOutput>>>> =
-        mine.iter().map(|_| std::sync::Mutex::new(None)).collect();
-    std::thread::scope(|scope| {
-        for _ in 0..threads {
-            scope.spawn(|| loop {
-                let k = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(u) = mine.get(k) else { break };
-                let r = run_unit(setup, u, spec, &ideal, &dist, progress);
-                if let Ok(mut slot) = slots[k].lock() {
-                    *slot = Some(r);
-                }
-            });
-        }
-    });
-    let mut parts = Vec::with_capacity(mine.len());
-    for slot in slots {
-        let r = slot
-            .into_inner()
-            .ok()
-            .flatten()
-            .ok_or_else(|| Error::invalid("a sweep worker thread panicked"))?;
-        parts.push(r?);
+    let work = || -> Vec<Result<SweepOutput>> {
+        use rayon::prelude::*;
+        mine.par_iter()
+            .map(|u| run_unit(setup, u, spec, &ideal, &dist, progress))
+            .collect()
+    };
+    // `collect` keeps the units' order, whatever thread ran which unit.
+    let parts: Vec<SweepOutput> = match threads {
+        None => work(),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| Error::invalid(format!("cannot start {n} worker threads: {e}")))?
+            .install(work),
     }
+    .into_iter()
+    .collect::<Result<_>>()?;
     progress.finish();
     let mut out = SweepOutput::default();
     for p in parts {
@@ -522,7 +519,13 @@ mod tests {
             let front = f64::from(ir[2].max(ir[3])) / 1023.0;
             cells
                 .iter()
-                .map(|c| if c.x > 0.02 { front } else { (c.norm() * 10.0).min(1.0) * 0.3 })
+                .map(|c| {
+                    if c.x > 0.02 {
+                        front
+                    } else {
+                        (c.norm() * 10.0).min(1.0) * 0.3
+                    }
+                })
                 .collect()
         }
     }
@@ -534,7 +537,12 @@ mod tests {
             resolution: 0.01,
             ..MapConfig::default()
         };
-        let rules = [Rule::Bayes { prior: 0.5 }, Rule::J2, Rule::Pow(0.3), Rule::TBayes(0.5)];
+        let rules = [
+            Rule::Bayes { prior: 0.5 },
+            Rule::J2,
+            Rule::Pow(0.3),
+            Rule::TBayes(0.5),
+        ];
         let axes = Axes {
             calibrate_every: vec![20, 0],
             iterations: vec![40, 60],
@@ -587,7 +595,10 @@ mod tests {
         }
         let merged = merge_rows(shards, 12, 8).unwrap();
         let p = dir.path().join("x.csv");
-        assert_eq!(rows_csv(&p, &merged).unwrap(), rows_csv(&p, &whole.rows).unwrap());
+        assert_eq!(
+            rows_csv(&p, &merged).unwrap(),
+            rows_csv(&p, &whole.rows).unwrap()
+        );
         assert!(merge_rows(vec![whole.rows[..8].to_vec()], 12, 8).is_err());
         // the rules differ on the same readings
         let fit = |m: &str| whole.rows.iter().find(|r| r.method == m).unwrap().fitness;
@@ -596,7 +607,10 @@ mod tests {
 
     #[test]
     fn shards_parse() {
-        assert_eq!("2/5".parse::<Shard>().unwrap(), Shard { index: 2, count: 5 });
+        assert_eq!(
+            "2/5".parse::<Shard>().unwrap(),
+            Shard { index: 2, count: 5 }
+        );
         for bad in ["0/3", "4/3", "x", "1/0", "1/"] {
             let e = bad.parse::<Shard>().unwrap_err().to_string();
             assert!(e.contains("shard"), "{e}");

@@ -29,14 +29,14 @@ use super::report::{
     concordance, diagnostics_table, format_ci, markdown_table, means, ordering, paper_values,
     values_of, PaperRow, COLUMNS, PAPER_TABLE1,
 };
-use crate::diagnostics::diagnose;
-use crate::fusion::CellCounters;
 use super::{check_unique, plan_routes, route_totals, Pair, PairsConfig, ResultRow};
 use crate::arena::Arena;
+use crate::diagnostics::diagnose;
 use crate::error::{Error, Result};
 use crate::fusion::dempster::DempsterGrid;
 use crate::fusion::evidence::Clamp;
 use crate::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
+use crate::fusion::CellCounters;
 use crate::fusion::{EvidenceGrid, Rule};
 use crate::grid::{Grid, GridSpec, ProbabilityGrid};
 use crate::khepera::Pose;

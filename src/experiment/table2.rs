@@ -5,8 +5,8 @@
 //! map — is the same for all rules: only the fusion differs.
 
 use super::report::{
-    diagnostics_table, markdown_table, means, ordering, paired_rows, significant_vs,
-    summary_rows, COLUMNS, PAPER_TABLE2,
+    diagnostics_table, markdown_table, means, ordering, paired_rows, significant_vs, summary_rows,
+    COLUMNS, PAPER_TABLE2,
 };
 use super::sweep::{execute, Axes, Keep, Plan, Shard, SweepOutput, SweepRow};
 use super::{check_unique, Pair, PairsConfig, ResultRow};
@@ -126,7 +126,15 @@ pub fn run<M: InverseModel + Sync>(
     progress: &(dyn Progress + Sync),
 ) -> Result<(SweepOutput, Vec<Pair>)> {
     config.validate()?;
-    execute(&config.plan(), model, seeds, shard, threads, Keep::All, progress)
+    execute(
+        &config.plan(),
+        model,
+        seeds,
+        shard,
+        threads,
+        Keep::All,
+        progress,
+    )
 }
 
 /// The tables of the sweep rows of a whole run (or of merged shards).

@@ -5,7 +5,7 @@
 //! dashed line.
 
 use super::{draw_legend, font, render_png, xy_chart, Canvas, DrawResult, PALETTE};
-use crate::experiment::frontier::{q_of, values};
+use crate::experiment::frontier::{q_of, values, Metric};
 use crate::experiment::report::mean_ci95;
 use crate::experiment::sweep::SweepRow;
 use crate::fusion::Rule;
@@ -49,6 +49,9 @@ fn span(vals: impl Iterator<Item = (f64, f64)>) -> std::ops::Range<f64> {
     (lo - pad)..(hi + pad)
 }
 
+/// The family parameter a point is labelled with (q or w), if any.
+type Label = fn(&Rule) -> Option<f64>;
+
 /// Draws `frontier.png` for the rows of one λ.
 pub fn plot_frontier(rows: &[SweepRow], title: &str, path: &Path) -> crate::Result<()> {
     let pts = points(rows);
@@ -56,7 +59,7 @@ pub fn plot_frontier(rows: &[SweepRow], title: &str, path: &Path) -> crate::Resu
         let (top, bottom) = root.split_vertically(620);
         frontier_panel(&top, &pts, title)?;
         let panels = bottom.split_evenly((1, 4));
-        let metrics: [(&str, fn(&SweepRow) -> f64); 4] = [
+        let metrics: [(&str, Metric); 4] = [
             ("Σ Len (m)", |r| r.sum_len_m),
             ("Σ α_d", |r| r.sum_alpha_d),
             ("fitness", |r| r.fitness),
@@ -88,7 +91,7 @@ fn frontier_panel(area: &Canvas, pts: &[Point], title: &str) -> DrawResult {
             PathElement::new(vec![(x, y - hy), (x, y + hy)], color.mix(0.5)),
         ]
     };
-    let families: [(&str, RGBColor, fn(&Rule) -> Option<f64>); 2] = [
+    let families: [(&str, RGBColor, Label); 2] = [
         ("pow:q (labelled by q)", PALETTE[0], |r| match r {
             Rule::Pow(q) => Some(*q),
             Rule::J2 => Some(1.0),
@@ -96,19 +99,25 @@ fn frontier_panel(area: &Canvas, pts: &[Point], title: &str) -> DrawResult {
         }),
         ("tempered Bayes (labelled by w)", PALETTE[2], |r| match r {
             Rule::TBayes(w) => Some(*w),
-            Rule::Bayes { prior } if *prior == 0.5 => Some(1.0),
+            Rule::Bayes { prior: 0.5 } => Some(1.0),
             _ => None,
         }),
     ];
     for (label, color, key) in families {
-        let mut fam: Vec<(&Point, f64)> = pts.iter().filter_map(|p| Some((p, key(&p.rule)?))).collect();
+        let mut fam: Vec<(&Point, f64)> = pts
+            .iter()
+            .filter_map(|p| Some((p, key(&p.rule)?)))
+            .collect();
         fam.sort_by(|a, b| a.1.total_cmp(&b.1));
         for (p, _) in &fam {
             c.draw_series(bar(p, color))?;
         }
-        c.draw_series(LineSeries::new(fam.iter().map(|(p, _)| (p.len.0, p.alpha.0)), color))?
-            .label(label)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
+        c.draw_series(LineSeries::new(
+            fam.iter().map(|(p, _)| (p.len.0, p.alpha.0)),
+            color,
+        ))?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], color));
         c.draw_series(fam.iter().map(|(p, k)| {
             EmptyElement::at((p.len.0, p.alpha.0))
                 + Circle::new((0, 0), 4, color.filled())
@@ -125,7 +134,8 @@ fn frontier_panel(area: &Canvas, pts: &[Point], title: &str) -> DrawResult {
         if let Some(p) = pts.iter().find(|p| p.rule == rule) {
             c.draw_series(bar(p, color))?;
             c.draw_series(std::iter::once(
-                EmptyElement::at((p.len.0, p.alpha.0)) + Cross::new((0, 0), 9, color.stroke_width(3)),
+                EmptyElement::at((p.len.0, p.alpha.0))
+                    + Cross::new((0, 0), 9, color.stroke_width(3)),
             ))?
             .label(format!("{label} ({})", p.method))
             .legend(move |(x, y)| Cross::new((x + 8, y), 6, color.stroke_width(3)));
@@ -134,7 +144,12 @@ fn frontier_panel(area: &Canvas, pts: &[Point], title: &str) -> DrawResult {
     draw_legend(&mut c, SeriesLabelPosition::UpperRight)
 }
 
-fn metric_panel(area: &Canvas, rows: &[SweepRow], name: &str, f: fn(&SweepRow) -> f64) -> DrawResult {
+fn metric_panel(
+    area: &Canvas,
+    rows: &[SweepRow],
+    name: &str,
+    f: fn(&SweepRow) -> f64,
+) -> DrawResult {
     let methods = crate::experiment::frontier::methods(rows);
     let mut pts: Vec<(f64, f64, f64)> = methods
         .iter()
@@ -148,22 +163,44 @@ fn metric_panel(area: &Canvas, rows: &[SweepRow], name: &str, f: fn(&SweepRow) -
         .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
     let bayes = mean_ci95(&values(rows, "bayes", f)).0;
-    let yr = span(pts.iter().map(|p| (p.1, p.2)).chain(std::iter::once((bayes, 0.0))));
-    let (qlo, qhi) = pts.iter().fold((f64::INFINITY, 0.0f64), |a, p| (a.0.min(p.0), a.1.max(p.0)));
-    let (qlo, qhi) = if qlo.is_finite() { (qlo * 0.8, qhi * 1.25) } else { (0.01, 10.0) };
+    let yr = span(
+        pts.iter()
+            .map(|p| (p.1, p.2))
+            .chain(std::iter::once((bayes, 0.0))),
+    );
+    let (qlo, qhi) = pts
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |a, p| (a.0.min(p.0), a.1.max(p.0)));
+    let (qlo, qhi) = if qlo.is_finite() {
+        (qlo * 0.8, qhi * 1.25)
+    } else {
+        (0.01, 10.0)
+    };
     let mut c = ChartBuilder::on(area)
         .caption(format!("{name} vs q"), font(14))
         .margin(8)
         .x_label_area_size(30)
         .y_label_area_size(55)
         .build_cartesian_2d((qlo..qhi).log_scale(), yr)?;
-    c.configure_mesh().x_desc("q (log)").label_style(font(11)).draw()?;
+    c.configure_mesh()
+        .x_desc("q (log)")
+        .label_style(font(11))
+        .draw()?;
     let color = PALETTE[0];
-    c.draw_series(pts.iter().map(|&(q, v, h)| PathElement::new(vec![(q, v - h), (q, v + h)], color.mix(0.5))))?;
+    c.draw_series(
+        pts.iter()
+            .map(|&(q, v, h)| PathElement::new(vec![(q, v - h), (q, v + h)], color.mix(0.5))),
+    )?;
     c.draw_series(LineSeries::new(pts.iter().map(|p| (p.0, p.1)), color))?;
-    c.draw_series(pts.iter().map(|p| Circle::new((p.0, p.1), 3, color.filled())))?;
+    c.draw_series(
+        pts.iter()
+            .map(|p| Circle::new((p.0, p.1), 3, color.filled())),
+    )?;
     if bayes.is_finite() {
-        c.draw_series(LineSeries::new(vec![(qlo, bayes), (qhi, bayes)], PALETTE[1].mix(0.7)))?;
+        c.draw_series(LineSeries::new(
+            vec![(qlo, bayes), (qhi, bayes)],
+            PALETTE[1].mix(0.7),
+        ))?;
     }
     Ok(())
 }
