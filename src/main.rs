@@ -40,7 +40,7 @@ enum Command {
     /// Run an experiment of the paper (table1: ultrasonic simulation; table2: Khepera IR maps).
     #[command(subcommand)]
     Experiment(experiment::ExperimentCommand),
-    /// Fuse probabilities by a rule (bayes, j1–j6, pow:Q) and print the result.
+    /// Fuse probabilities by a rule (bayes, j1–j6, pow:Q, tbayes:W) and print the result.
     Fuse(fuse::FuseArgs),
     /// Plan an A* route on a map (ROS map.yaml) and print it as JSON.
     Plan(plan::PlanArgs),

@@ -184,28 +184,33 @@ impl Survey {
         }
     }
 
-    /// The true and estimated poses of every iteration as CSV (theta in degrees).
+    /// The true and estimated poses of every iteration as CSV ([`trajectory_csv`]).
     pub fn trajectory_csv(&self) -> String {
-        let mut out = String::from("iteration,true_x,true_y,true_theta,est_x,est_y,est_theta\n");
-        for (i, (t, e)) in self.true_path.iter().zip(&self.estimated_path).enumerate() {
-            out.push_str(&format!(
-                "{},{:.6},{:.6},{:.3},{:.6},{:.6},{:.3}\n",
-                i + 1,
-                t.x,
-                t.y,
-                t.theta.to_degrees(),
-                e.x,
-                e.y,
-                e.theta.to_degrees()
-            ));
-        }
-        out
+        trajectory_csv(&self.true_path, &self.estimated_path)
     }
 
     /// Number of cell updates over the whole run.
     pub fn fused_cells(&self) -> usize {
         self.local_maps.iter().map(|l| l.cells.len()).sum()
     }
+}
+
+/// The true and estimated poses of every iteration as CSV (theta in degrees).
+pub fn trajectory_csv(true_path: &[Pose], estimated_path: &[Pose]) -> String {
+    let mut out = String::from("iteration,true_x,true_y,true_theta,est_x,est_y,est_theta\n");
+    for (i, (t, e)) in true_path.iter().zip(estimated_path).enumerate() {
+        out.push_str(&format!(
+            "{},{:.6},{:.6},{:.3},{:.6},{:.6},{:.3}\n",
+            i + 1,
+            t.x,
+            t.y,
+            t.theta.to_degrees(),
+            e.x,
+            e.y,
+            e.theta.to_degrees()
+        ));
+    }
+    out
 }
 
 /// The global cells whose centres lie within `radius` of `pose`, as flat
@@ -386,8 +391,12 @@ pub fn survey<M: InverseModel>(
 pub struct OnlineSurvey {
     pub spec: GridSpec,
     pub fusion: OnlineFusion,
-    /// The true path, if asked for (it grows with the iterations).
+    /// The true and the estimated path, if asked for (they grow with the
+    /// iterations, 48 bytes per iteration).
     pub true_path: Vec<Pose>,
+    pub estimated_path: Vec<Pose>,
+    /// Number of cell updates over the whole run.
+    pub fused_cells: u64,
     pub collisions: u64,
     /// Mean distance between the pose used for mapping and the true one (m).
     pub mean_pose_error_m: f64,
@@ -405,7 +414,7 @@ impl OnlineSurvey {
 
 /// Runs [`explore`] and fuses every local map into one evidence grid per
 /// rule of `rules` as soon as it is read, then drops it, so memory does not
-/// grow with the iterations (the true path is kept only if `keep_path`).
+/// grow with the iterations (the paths are kept only if `keep_path`).
 /// The per-update clamp is `config.clamp` (an ablation; `None` by default).
 pub fn survey_online<M: InverseModel>(
     arena: &Arena,
@@ -417,11 +426,13 @@ pub fn survey_online<M: InverseModel>(
 ) -> Result<OnlineSurvey> {
     let len = config.grid_spec(arena)?.len();
     let mut fusion = OnlineFusion::new(rules, len, config.clamp);
-    let mut true_path = Vec::new();
+    let (mut true_path, mut estimated_path, mut fused_cells) = (Vec::new(), Vec::new(), 0u64);
     let stats = explore(arena, model, config, |it, s| {
         fusion.update(s.cells, s.p);
+        fused_cells += s.cells.len() as u64;
         if keep_path {
             true_path.push(s.true_pose);
+            estimated_path.push(s.pose);
         }
         progress(it);
     })?;
@@ -429,6 +440,8 @@ pub fn survey_online<M: InverseModel>(
         spec: stats.spec,
         fusion,
         true_path,
+        estimated_path,
+        fused_cells,
         collisions: stats.collisions,
         mean_pose_error_m: stats.mean_pose_error_m,
     })

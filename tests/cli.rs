@@ -919,4 +919,99 @@ fn evaluate_errors_are_one_line() {
     assert!(err.contains("bad.csv") && err.contains("line 2"), "{err}");
     // Neither --dataset nor --sweeps.
     assert!(!irmodel(&["evaluate", "--model", "m"], dir).status.success());
+
+/// Every file of `dir` (relative path → bytes) but `timing.json`, the one
+/// output that differs between reruns.
+fn outputs(dir: &Path) -> std::collections::BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(root: &Path, dir: &Path, out: &mut std::collections::BTreeMap<PathBuf, Vec<u8>>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else if p.file_name().unwrap() != "timing.json" {
+                let rel = p.strip_prefix(root).unwrap().to_path_buf();
+                out.insert(rel, std::fs::read(&p).unwrap());
+            }
+        }
+    }
+    let mut out = std::collections::BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+#[test]
+fn sweeps_give_the_same_bytes_on_1_or_n_threads_and_sharded_then_merged() {
+    let tmp = tempfile::tempdir().unwrap();
+    let m = model_dir().to_str().unwrap();
+    let frontier = format!(
+        "model = {m:?}\nrules = [\"bayes\", \"j2\"]\nq = [0.5]\ntbayes = [0.5]\nbase_cost = [0.0, 0.01]\n\
+         iterations = 60\nresolution = 0.01\n[pairs]\ncount = 3\n"
+    );
+    let table2 = format!(
+        "model = {m:?}\nrules = [\"bayes\", \"j6\"]\niterations = 60\nresolution = 0.01\n[pairs]\ncount = 3\n"
+    );
+    std::fs::write(tmp.path().join("frontier.toml"), frontier).unwrap();
+    std::fs::write(tmp.path().join("table2.toml"), table2).unwrap();
+    for name in ["frontier", "table2"] {
+        let cfg = format!("{name}.toml");
+        let run = |extra: &[&str]| {
+            let mut args = vec!["experiment", name, "--config", &cfg, "--seeds", "3"];
+            args.extend_from_slice(extra);
+            ok(&args, tmp.path());
+        };
+        let one = format!("{name}-1");
+        let two = format!("{name}-2");
+        run(&["--threads", "1", "--out", &one]);
+        run(&["--threads", "2", "--out", &two]);
+        let shards = format!("{name}-shards");
+        for i in 1..=2 {
+            let shard = format!("{i}/2");
+            let dir = format!("{shards}/shard-{i}-of-2");
+            run(&["--shard", &shard, "--out", &dir]);
+        }
+        let merged = format!("{name}-merged");
+        ok(
+            &["experiment", "merge", "--shards", &shards, "--out", &merged],
+            tmp.path(),
+        );
+        let whole = outputs(&tmp.path().join(&one));
+        assert!(whole.keys().any(|k| k.ends_with(format!("{name}.csv"))));
+        assert_eq!(whole, outputs(&tmp.path().join(&two)), "{name}: threads");
+        assert_eq!(whole, outputs(&tmp.path().join(&merged)), "{name}: merged");
+        assert!(tmp.path().join(&merged).join("timing.json").is_file());
+    }
+    // table2 saves every map at full precision beside its PGM and YAML
+    for f in ["bayes-seed3.csv", "j6-seed2.pgm", "j6-seed1.yaml"] {
+        assert!(
+            tmp.path().join("table2-merged/maps").join(f).is_file(),
+            "{f}"
+        );
+    }
+    // a merge with a shard missing is one clear line, and writes nothing
+    std::fs::remove_dir_all(tmp.path().join("frontier-shards/shard-2-of-2")).unwrap();
+    let e = fails(
+        &[
+            "experiment",
+            "merge",
+            "--shards",
+            "frontier-shards",
+            "--out",
+            "m2",
+        ],
+        tmp.path(),
+    );
+    assert!(e.contains("--shard 2/2"), "{e}");
+    assert!(!tmp.path().join("m2").exists());
+    let e = fails(
+        &[
+            "experiment",
+            "frontier",
+            "--config",
+            "frontier.toml",
+            "--shard",
+            "3/2",
+        ],
+        tmp.path(),
+    );
+    assert!(e.contains("shard"), "{e}");
 }

@@ -17,8 +17,8 @@ use crate::experiment::sweep::{
 };
 use crate::experiment::table1::{run_table1, Table1Config};
 use crate::experiment::table2::{self, Table2Config};
-use crate::plot::map::{cells_to_world, plot_map, Overlay};
 use crate::limits::{self, Quantity, Size};
+use crate::plot::map::{cells_to_world, plot_map, Overlay};
 use crate::plot::PALETTE;
 use crate::staged::StagedDir;
 use clap::{Args, Subcommand};
@@ -133,7 +133,10 @@ fn table1(a: &RunArgs) -> Result<()> {
     crate::io::write_atomic(&csv, &rows_csv(&csv, &report.rows)?)?;
     crate::io::write_string(&out.join("table1.md"), &report.markdown)?;
     let secs = start.elapsed().as_secs_f64();
-    write_timing(out, secs, seeds.len())?;
+    super::write_timing(
+        out,
+        &serde_json::json!({ "seconds_total": secs, "seeds": seeds.len() }),
+    )?;
     staged.commit()?;
     print!("{}", report.markdown);
     eprintln!(
@@ -152,26 +155,31 @@ pub struct SweepArgs {
     /// Number of seeds (1..=N) [default: 5 for table2 and regimes, 10 for frontier].
     #[arg(long)]
     pub seeds: Option<usize>,
-    /// Output folder [default: experiments/results/<name>].
+    /// Output folder [default: experiments/results/<name>; with --shard I/N:
+    /// experiments/results/<name>-shards/shard-I-of-N].
     #[arg(long)]
     pub out: Option<PathBuf>,
-    /// Run only shard I of N of the robot runs (then `experiment merge`).
+    /// Run only shard I of N of the robot runs (units with index mod N = I − 1);
+    /// put the shards together with `experiment merge`.
     #[arg(long)]
     pub shard: Option<String>,
-    /// Worker threads [default: all cores]; results do not depend on it.
+    /// Worker threads [default: all cores]; the results do not depend on it.
     #[arg(long)]
     pub threads: Option<usize>,
 }
 
 #[derive(Args)]
 pub struct MergeArgs {
-    /// The output folder the shards were written to.
+    /// The folder holding the shard folders `shard-I-of-N` (as `--shard` writes them).
     #[arg(long)]
-    pub out: PathBuf,
+    pub shards: PathBuf,
+    /// Output folder [default: experiments/results/<name>].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
 }
 
 /// Which sweep experiment, with its config.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(tag = "experiment", content = "config", rename_all = "lowercase")]
 pub enum Experiment {
     Table2(Table2Config),
@@ -179,12 +187,12 @@ pub enum Experiment {
     Regimes(RegimesConfig),
 }
 
-/// `shards/sweep.json`: what every shard ran, for the merge.
-#[derive(Clone, Debug, Serialize, Deserialize)]
+/// `sweep.json` of a shard folder: what the shard ran, for the merge.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 struct ShardInfo {
     experiment: Experiment,
     seeds: Vec<u64>,
-    shards: usize,
+    shard: Shard,
 }
 
 impl Experiment {
@@ -211,6 +219,10 @@ impl Experiment {
             Experiment::Regimes(c) => c.model.as_deref(),
         }
     }
+
+    fn default_out(&self) -> PathBuf {
+        Path::new("experiments/results").join(self.name())
+    }
 }
 
 /// `experiment table2`.
@@ -235,97 +247,257 @@ fn load<T: Default>(a: &SweepArgs, f: fn(&Path) -> Result<T>) -> Result<T> {
     a.config.as_deref().map_or_else(|| Ok(T::default()), f)
 }
 
+/// Checks the grid and the work of a sweep before any model is loaded:
+/// every iteration of every unit updates at least one cell.
+fn check_sweep(plan: &Plan, seeds: &[u64]) -> Result<()> {
+    let arena = Arena::load(&plan.arena)?;
+    plan.map.grid_spec(&arena)?;
+    let runs = units(&plan.axes, seeds);
+    let iterations = runs
+        .iter()
+        .try_fold(0u64, |acc, u| acc.checked_add(u.regime.iterations as u64));
+    let what = format!(
+        "--seeds {} × {} regime(s): {} robot runs' iterations",
+        seeds.len(),
+        runs.len() / seeds.len().max(1),
+        iterations.map_or("too many".to_string(), |n| n.to_string())
+    );
+    let work = iterations.map_or(Size(None), Size::from);
+    limits::current()
+        .check(Quantity::Updates, &what, work)
+        .map(|_| ())
+}
+
+/// The config as `config.json` records it, with the IR profile's hash.
+fn settings(experiment: &Experiment, plan: &Plan) -> Result<serde_json::Value> {
+    let mut v = match experiment {
+        Experiment::Table2(c) => serde_json::to_value(c),
+        Experiment::Frontier(c) => serde_json::to_value(c),
+        Experiment::Regimes(c) => serde_json::to_value(c),
+    }
+    .map_err(|e| Error::invalid(format!("cannot encode the config: {e}")))?;
+    v["ir_profile_sha256"] = plan.map.profile()?.hash().into();
+    Ok(v)
+}
+
 fn run_sweep(a: &SweepArgs, experiment: Experiment, default_seeds: usize) -> Result<()> {
+    // Everything that can fail on user input is checked before the model is loaded.
     let n = a.seeds.unwrap_or(default_seeds);
     if n == 0 {
         return Err(Error::invalid("--seeds must be at least 1"));
     }
+    if a.threads == Some(0) {
+        return Err(Error::invalid("--threads must be at least 1"));
+    }
     let seeds: Vec<u64> = (1..=n as u64).collect();
     let shard: Option<Shard> = a.shard.as_deref().map(str::parse).transpose()?;
-    let out = a
-        .out
-        .clone()
-        .unwrap_or_else(|| Path::new("experiments/results").join(experiment.name()));
+    let plan = experiment.plan()?;
+    check_sweep(&plan, &seeds)?;
+    let settings = settings(&experiment, &plan)?;
+    let out = a.out.clone().unwrap_or_else(|| match shard {
+        Some(s) => Path::new("experiments/results")
+            .join(format!("{}-shards", experiment.name()))
+            .join(s.folder()),
+        None => experiment.default_out(),
+    });
+    let staged = StagedDir::new(&out)?;
     let t0 = std::time::Instant::now();
     let model = mapping_model(experiment.model_dir())?;
-    let plan = experiment.plan()?;
     let keep = match experiment {
         Experiment::Table2(_) => sweep::Keep::All,
         _ => sweep::Keep::None,
     };
     let (output, pairs) =
         sweep::execute(&plan, &model, &seeds, shard, a.threads, keep, &Bar::new())?;
-    crate::io::write_json(&out.join("pairs.json"), &pairs)?;
-    save_maps(&experiment, &output, &out)?;
+    let dir = staged.path();
+    crate::io::write_json(&dir.join("pairs.json"), &pairs)?;
+    save_maps(&experiment, &output, dir)?;
     match shard {
         Some(s) => {
-            let dir = out.join("shards");
-            let file = dir.join(format!("shard-{}-of-{}.csv", s.index, s.count));
+            let file = dir.join("rows.csv");
             crate::io::write_atomic(&file, &sweep::rows_csv(&file, &output.rows)?)?;
             let info = ShardInfo {
-                experiment,
-                seeds,
-                shards: s.count,
+                experiment: experiment.clone(),
+                seeds: seeds.clone(),
+                shard: s,
             };
             crate::io::write_json(&dir.join("sweep.json"), &info)?;
-            eprintln!(
-                "shard {}/{}: {} rows in {:.1} s; merge with `irmodel experiment merge --out {}`",
-                s.index,
-                s.count,
-                output.rows.len(),
-                t0.elapsed().as_secs_f64(),
-                out.display()
-            );
         }
-        None => {
-            finish(&experiment, &seeds, &output.rows, &out)?;
-            let secs = t0.elapsed().as_secs_f64();
-            crate::io::write_json(
-                &out.join("timing.json"),
-                &serde_json::json!({ "seconds_total": secs, "seeds": seeds.len() }),
-            )?;
-            eprintln!(
-                "{}: {} seeds in {secs:.1} s; wrote {}",
-                experiment.name(),
-                seeds.len(),
-                out.display()
-            );
-        }
+        None => finish(&experiment, &settings, &seeds, &output.rows, dir)?,
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    super::write_timing(
+        dir,
+        &serde_json::json!({
+            "seconds_total": secs,
+            "seeds": seeds.len(),
+            "robot_runs": output.rows.len() / plan.rows_per_unit().max(1),
+            "threads": a.threads.unwrap_or_else(rayon::current_num_threads),
+        }),
+    )?;
+    staged.commit()?;
+    match shard {
+        Some(s) => eprintln!(
+            "{} shard {}/{}: {} rows in {secs:.1} s in {}; put the shards together with `irmodel experiment merge --shards {}`",
+            experiment.name(),
+            s.index,
+            s.count,
+            output.rows.len(),
+            out.display(),
+            out.parent().unwrap_or(Path::new(".")).display()
+        ),
+        None => eprintln!(
+            "{}: {} seeds in {secs:.1} s; wrote {}",
+            experiment.name(),
+            seeds.len(),
+            out.display()
+        ),
     }
     Ok(())
 }
 
-/// `experiment merge`: the shards of `--out` into the experiment's tables.
-pub fn run_merge(a: &MergeArgs) -> Result<()> {
-    let dir = a.out.join("shards");
-    let info: ShardInfo = crate::io::read_json(&dir.join("sweep.json"))?;
-    let plan = info.experiment.plan()?;
-    let n_units = units(&plan.axes, &info.seeds).len();
-    let mut shards = Vec::with_capacity(info.shards);
-    for i in 1..=info.shards {
-        let file = dir.join(format!("shard-{i}-of-{}.csv", info.shards));
-        if !file.is_file() {
+/// The shard folders `shard-I-of-N` in `dir`, checked to be all N of one
+/// sweep, in shard order, with their `sweep.json`.
+fn shard_folders(dir: &Path) -> Result<Vec<(PathBuf, ShardInfo)>> {
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    let mut found: Vec<PathBuf> = Vec::new();
+    for e in entries {
+        let p = e.map_err(|e| Error::io(dir, e))?.path();
+        let name = p.file_name().unwrap_or_default().to_string_lossy();
+        if p.is_dir() && name.starts_with("shard-") && !name.contains(".staging-") {
+            found.push(p);
+        }
+    }
+    found.sort();
+    let Some(first) = found.first() else {
+        return Err(Error::invalid(format!(
+            "{}: no shard folders `shard-I-of-N` (run with --shard I/N first)",
+            dir.display()
+        )));
+    };
+    let info0: ShardInfo = crate::io::read_json(&first.join("sweep.json"))?;
+    let count = info0.shard.count;
+    let mut out = Vec::with_capacity(count);
+    for index in 1..=count {
+        let s = Shard { index, count };
+        let folder = dir.join(s.folder());
+        if !folder.is_dir() {
+            return Err(Error::invalid(format!(
+                "{}: missing: run `--shard {index}/{count}` first",
+                folder.display()
+            )));
+        }
+        let info: ShardInfo = crate::io::read_json(&folder.join("sweep.json"))?;
+        if info.shard != s || info.experiment != info0.experiment || info.seeds != info0.seeds {
             return Err(Error::format(
-                &file,
-                format!("missing: run `--shard {i}/{}` first", info.shards),
+                &folder.join("sweep.json"),
+                format!(
+                    "not shard {index}/{count} of the same sweep as {}",
+                    first.display()
+                ),
             ));
         }
-        shards.push(read_rows_csv(&file)?);
+        out.push((folder, info));
+    }
+    if found.len() != count {
+        return Err(Error::invalid(format!(
+            "{}: {} shard folders, but the sweep has {count} shards",
+            dir.display(),
+            found.len()
+        )));
+    }
+    Ok(out)
+}
+
+/// `experiment merge`: the shard folders in `--shards` into the tables,
+/// plots and maps an unsharded run writes (byte for byte, but for
+/// `timing.json`).
+pub fn run_merge(a: &MergeArgs) -> Result<()> {
+    let t0 = std::time::Instant::now();
+    let folders = shard_folders(&a.shards)?;
+    let info = folders[0].1.clone();
+    let plan = info.experiment.plan()?;
+    let n_units = units(&plan.axes, &info.seeds).len();
+    let mut shards = Vec::with_capacity(folders.len());
+    let pairs = crate::io::read_bytes(&folders[0].0.join("pairs.json"))?;
+    for (folder, _) in &folders {
+        shards.push(read_rows_csv(&folder.join("rows.csv"))?);
+        if crate::io::read_bytes(&folder.join("pairs.json"))? != pairs {
+            return Err(Error::format(
+                &folder.join("pairs.json"),
+                "other start/goal pairs than shard 1's",
+            ));
+        }
     }
     let rows = merge_rows(shards, n_units, plan.rows_per_unit())?;
-    finish(&info.experiment, &info.seeds, &rows, &a.out)?;
-    eprintln!("merged {} shards into {}", info.shards, a.out.display());
+    let settings = settings(&info.experiment, &plan)?;
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| info.experiment.default_out());
+    let staged = StagedDir::new(&out)?;
+    let dir = staged.path();
+    crate::io::write_atomic(&dir.join("pairs.json"), &pairs)?;
+    for (folder, _) in &folders {
+        copy_maps(folder, dir)?;
+    }
+    finish(&info.experiment, &settings, &info.seeds, &rows, dir)?;
+    super::write_timing(
+        dir,
+        &serde_json::json!({
+            "seconds_total": t0.elapsed().as_secs_f64(),
+            "merged_shards": folders.len(),
+        }),
+    )?;
+    staged.commit()?;
+    eprintln!(
+        "merged {} shards of {} into {}",
+        folders.len(),
+        info.experiment.name(),
+        out.display()
+    );
     Ok(())
+}
+
+/// Copies a shard folder's saved maps (`maps/…`, `map-*.png`) into `dir`.
+fn copy_maps(shard: &Path, dir: &Path) -> Result<()> {
+    let copy_dir = |from: &Path, to: &Path, pick: &dyn Fn(&str) -> bool| -> Result<()> {
+        if !from.is_dir() {
+            return Ok(());
+        }
+        for e in std::fs::read_dir(from).map_err(|e| Error::io(from, e))? {
+            let p = e.map_err(|e| Error::io(from, e))?.path();
+            let name = p
+                .file_name()
+                .unwrap_or_default()
+                .to_string_lossy()
+                .to_string();
+            if p.is_file() && pick(&name) {
+                crate::io::write_atomic(&to.join(&name), &crate::io::read_bytes(&p)?)?;
+            }
+        }
+        Ok(())
+    };
+    copy_dir(&shard.join("maps"), &dir.join("maps"), &|_| true)?;
+    copy_dir(shard, dir, &|n| {
+        n.starts_with("map-") && n.ends_with(".png")
+    })
 }
 
 /// The tables and plots of a complete set of rows.
-fn finish(experiment: &Experiment, seeds: &[u64], rows: &[SweepRow], out: &Path) -> Result<()> {
+fn finish(
+    experiment: &Experiment,
+    settings: &serde_json::Value,
+    seeds: &[u64],
+    rows: &[SweepRow],
+    out: &Path,
+) -> Result<()> {
+    crate::io::write_json(&out.join("config.json"), settings)?;
     match experiment {
         Experiment::Table2(config) => {
             let report = table2::report(config, seeds, rows)?;
             let csv = out.join("table2.csv");
             crate::io::write_atomic(&csv, &rows_csv(&csv, &report.rows)?)?;
-            crate::io::write_json(&out.join("config.json"), config)?;
             crate::plot::experiment::plot_length_vs_safety(
                 &report.rows,
                 "Table 2: route length vs safety (one point per seed)",
@@ -334,7 +506,6 @@ fn finish(experiment: &Experiment, seeds: &[u64], rows: &[SweepRow], out: &Path)
             crate::io::write_string(&out.join("table2.md"), &report.markdown)
         }
         Experiment::Frontier(config) => {
-            crate::io::write_json(&out.join("config.json"), config)?;
             for (k, &lambda) in config.base_cost.iter().enumerate() {
                 let at: Vec<SweepRow> = rows
                     .iter()
@@ -360,7 +531,6 @@ fn finish(experiment: &Experiment, seeds: &[u64], rows: &[SweepRow], out: &Path)
             )
         }
         Experiment::Regimes(config) => {
-            crate::io::write_json(&out.join("config.json"), config)?;
             let csv = out.join("regimes.csv");
             crate::io::write_atomic(&csv, &sweep::rows_csv(&csv, rows)?)?;
             crate::io::write_string(

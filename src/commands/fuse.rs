@@ -8,7 +8,7 @@ use serde::Serialize;
 
 #[derive(Args)]
 pub struct FuseArgs {
-    /// Fusion rule: bayes (= j1), j2, j3, j4, j5, j6, or pow:Q for J(P) = P^-Q.
+    /// Fusion rule: bayes (= j1), j2, j3, j4, j5, j6, pow:Q (0 < Q <= 50) for J(P) = (P^-Q - 1)/Q, or tbayes:W (log-odds × W).
     #[arg(long)]
     pub rule: String,
     /// Probabilities to fuse, each in [0, 1].

@@ -2,7 +2,7 @@
 //! writes `map.pgm`/`map.yaml` (ROS map_server), `map.csv`, `map.png`,
 //! `trajectory.csv`, `run.json` and `timing.json`.
 
-use super::{mapping_model, model_dir};
+use super::{model_dir, mapping_model};
 use crate::arena::Arena;
 use crate::error::Result;
 use crate::fusion::Rule;
@@ -62,7 +62,7 @@ pub const FLAGS: [(&str, &str); 3] = [
 
 #[derive(Args)]
 pub struct MapArgs {
-    /// Fusion rule: bayes, j1–j6, pow:Q.
+    /// Fusion rule: bayes, j1–j6, pow:Q, tbayes:W.
     #[arg(long, default_value = "j5")]
     pub fusion: String,
     /// Arena to explore (built-in name, arena .toml, or a ROS map .yaml).
@@ -101,14 +101,27 @@ pub fn run(a: &MapArgs) -> Result<()> {
     let arena = Arena::load(&a.arena)?;
     let profile_sha256 = config.profile()?.hash();
     arena.checked_grid_spec("resolution", config.resolution, config.margin_cells)?;
+    // Fusion is online (no local map is kept), but both paths and
+    // trajectory.csv grow with the iterations: about 128 bytes each, as
+    // much as 8 stored cell updates, so the update limit bounds them.
+    let iterations = config.iterations as u64;
+    crate::limits::current().check(
+        crate::limits::Quantity::Updates,
+        &format!(
+            "`--iterations` {iterations} × 8 (the paths and trajectory.csv kept per iteration)"
+        ),
+        crate::limits::Size::product(&[iterations, 8]),
+    )?;
     let staged = StagedDir::new(&a.out)?;
     let model = mapping_model(a.model.as_deref())?;
-    crate::mapping::check_survey_size(&config, model.spec().radius_m)?;
+    // Fused online (one evidence grid): memory does not grow with the iterations.
+    crate::mapping::check_local_size(&config, model.spec().radius_m)?;
     let bar = super::Bar::new();
     bar.start(config.iterations as u64, &format!("map {}", rule.name()));
     let t0 = std::time::Instant::now();
-    let (survey, map) =
-        crate::mapping::build_map(&arena, &model, rule, &config, |_| bar.advance(1))?;
+    let survey =
+        crate::mapping::survey_online(&arena, &model, &config, &[rule], true, |_| bar.advance(1))?;
+    let map = survey.map(0);
     let seconds = t0.elapsed().as_secs_f64();
     bar.finish();
     let ideal = arena.ideal_map(map.spec);
@@ -116,7 +129,10 @@ pub fn run(a: &MapArgs) -> Result<()> {
     let out = staged.path();
     crate::grid::save_map(&map, out, "map")?;
     crate::io::write_string(&out.join("map.csv"), &crate::grid::to_csv(&map))?;
-    crate::io::write_string(&out.join("trajectory.csv"), &survey.trajectory_csv())?;
+    crate::io::write_string(
+        &out.join("trajectory.csv"),
+        &crate::mapping::trajectory_csv(&survey.true_path, &survey.estimated_path),
+    )?;
     let overlays = [
         Overlay {
             label: "true path".into(),
@@ -148,7 +164,7 @@ pub fn run(a: &MapArgs) -> Result<()> {
         "seed": config.seed,
         "settings": config,
         "ir_profile_sha256": profile_sha256,
-        "fused_cells": survey.fused_cells(),
+        "fused_cells": survey.fused_cells,
         "collisions": survey.collisions,
         "mean_pose_error_m": survey.mean_pose_error_m,
         "fitness": scores.map.fitness,

@@ -245,7 +245,7 @@ pub fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[SweepRow]) -> St
         "# The P^−q frontier\n\n\
          Arena `{}`, {} sensing iterations, re-calibrated every {} iterations, {} A* routes \
          ({}-connected, μ floor {}), seeds {:?}. Every rule fuses the same readings \
-         (readings bounded to [{e}, 1 − {e}], no per-update clamp unless configured: {:?}). \
+         (readings bounded to [{e}, 1 − {e}]; per-update clamp, an ablation: {}). \
          Mean ± 95 % CI over seeds; paired differences against {base} are per seed, `*` marks \
          the ones whose CI excludes 0.\n",
         config.arena,
@@ -255,7 +255,7 @@ pub fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[SweepRow]) -> St
         config.connectivity,
         config.mu_floor,
         seeds,
-        config.map.clamp,
+        super::report::clamp_text(config.map.clamp),
         e = crate::fusion::READING_EPSILON,
     );
     let mut headers = vec!["method", "q"];

@@ -44,7 +44,7 @@ impl Default for RegimesConfig {
             axes: Axes {
                 calibrate_every: vec![50, 250, 0],
                 iterations: vec![250, 1000, 4000],
-                slip_scale: vec![1.0],
+                slip_scale: vec![1.0, 2.0],
                 base_cost: vec![0.0],
             },
             mu_floor: 0.0,
@@ -108,12 +108,13 @@ pub fn markdown(config: &RegimesConfig, seeds: &[u64], rows: &[SweepRow]) -> Str
     let mut s = format!(
         "# Regimes: where the rule matters\n\n\
          Arena `{}`, seeds {:?}; every rule fuses the same readings of each run \
-         (readings bounded to [{e}, 1 − {e}], per-update clamp {:?}). For each regime: \
+         (readings bounded to [{e}, 1 − {e}]; per-update clamp, an ablation: {}; route cost Σ (λ + μ), μ floor {}). For each regime: \
          coverage and conflict share (the same for every rule), then the per-seed paired \
          differences against {base} as mean ± 95 % CI, `*` where the CI excludes 0.\n\n",
         config.arena,
         seeds,
-        config.map.clamp,
+        super::report::clamp_text(config.map.clamp),
+        config.mu_floor,
         e = crate::fusion::READING_EPSILON,
     );
     let headers = [
@@ -145,7 +146,8 @@ pub fn markdown(config: &RegimesConfig, seeds: &[u64], rows: &[SweepRow]) -> Str
         let cov = format_ci(&values(&at, &base, |r| r.coverage), 3);
         let conf = format_ci(&values(&at, &base, |r| r.conflict_share), 3);
         for m in methods(&at).into_iter().filter(|m| *m != base) {
-            let d = |f: fn(&SweepRow) -> f64, digits| marked_ci(&paired(&at, m, &base, f), digits);
+            let d =
+                |f: super::frontier::Metric, digits| marked_ci(&paired(&at, m, &base, f), digits);
             table.push(vec![
                 regime_name(regime),
                 format!("{lambda}"),

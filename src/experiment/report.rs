@@ -391,6 +391,11 @@ pub fn concordance(ours: &[(String, f64)], paper: &[(String, f64)]) -> (usize, u
     (agree, total)
 }
 
+/// The per-update clamp as the tables state it: `none`, or `[lo, hi]`.
+pub fn clamp_text(clamp: Option<crate::fusion::Clamp>) -> String {
+    clamp.map_or("none".to_string(), |c| format!("[{}, {}]", c.lo, c.hi))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

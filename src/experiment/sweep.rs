@@ -145,6 +145,11 @@ impl std::str::FromStr for Shard {
 }
 
 impl Shard {
+    /// The folder name of the shard's output: `shard-I-of-N`.
+    pub fn folder(&self) -> String {
+        format!("shard-{}-of-{}", self.index, self.count)
+    }
+
     /// Whether unit number `unit` belongs to this shard.
     pub fn owns(&self, unit: usize) -> bool {
         unit % self.count == self.index - 1

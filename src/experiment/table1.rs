@@ -530,9 +530,7 @@ fn render_markdown(
         config.dombi_lambda,
         0.5 * (1.0 - m.k_e),
         0.5 * (1.0 + m.k_o),
-        config
-            .clamp
-            .map_or("none".to_string(), |c| format!("[{}, {}]", c.lo, c.hi))
+        super::report::clamp_text(config.clamp)
     ));
     md.push_str(&format!(
         "Ours: mean ± 95 % CI over {} seed(s) (Student's t). Paper: its Table 1, **for orientation only** — \

@@ -141,7 +141,10 @@ pub fn run<M: InverseModel + Sync>(
 pub fn report(config: &Table2Config, seeds: &[u64], rows: &[SweepRow]) -> Result<Table2Report> {
     let arena = Arena::load(&config.arena)?;
     let spec = config.map.grid_spec(&arena)?;
-    let uninformed = score_map(&crate::grid::Grid::filled(spec, 0.5), &arena.ideal_map(spec))?;
+    let uninformed = score_map(
+        &crate::grid::Grid::filled(spec, 0.5),
+        &arena.ideal_map(spec),
+    )?;
     let rows: Vec<ResultRow> = rows.iter().map(SweepRow::result_row).collect();
     let markdown = markdown(config, seeds, &rows, config.pairs.count, &uninformed);
     Ok(Table2Report {
@@ -200,7 +203,9 @@ fn markdown(
     format!(
         "# Table 2: Khepera IR maps under each fusion rule\n\n\
          Arena `{}`, {} sensing iterations, {} m cells, pose from {}, re-calibrated every {} iterations, \
-         {} A* routes ({}-connected), seeds {:?}. Mean ± 95 % confidence interval over seeds (Student's t).\n\n\
+         {} A* routes ({}-connected, route cost Σ (λ + μ) with λ = {}, μ floor {}), seeds {:?}. \
+         Readings bounded to [{e}, 1 − {e}]; per-update clamp, an ablation: {}. \
+         Mean ± 95 % confidence interval over seeds (Student's t).\n\n\
          ## Ours\n\n{}\n\
          ## Paired differences (same robot run per seed, only the fusion differs)\n\n{}\n\
          ## Diagnostics (what the scores rest on; coverage, updates and conflicts are the same for every rule)\n\n{}\n\
@@ -216,10 +221,14 @@ fn markdown(
         config.map.calibrate_every,
         n_pairs,
         config.connectivity,
+        config.base_cost,
+        config.mu_floor,
         seeds,
+        super::report::clamp_text(config.map.clamp),
         markdown_table(&headers, &ours),
         markdown_table(&headers, &paired_rows(rows, base, DIGITS)),
         diagnostics_table(rows),
         markdown_table(&headers, &paper),
+        e = crate::fusion::READING_EPSILON,
     )
 }
