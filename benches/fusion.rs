@@ -10,7 +10,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use irmodel::fusion::dempster::DempsterGrid;
 use irmodel::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
 use irmodel::fusion::pinfo::ALL_RULES;
-use irmodel::fusion::{EvidenceGrid, Rule, DEFAULT_CLAMP};
+use irmodel::fusion::{EvidenceGrid, OnlineFusion, Rule};
 
 const CELLS: usize = 100_000;
 const READINGS_PER_CELL: usize = 4;
@@ -36,7 +36,8 @@ fn readings() -> Vec<(usize, f64)> {
 
 fn rules() -> Vec<Rule> {
     let mut all = ALL_RULES.to_vec();
-    all.push(Rule::Pow(1.5));
+    // pow:Q with Q < 1 is inverted in log-odds (the Box–Cox small-Q form)
+    all.extend([Rule::Pow(1.5), Rule::Pow(0.3), Rule::TBayes(0.5)]);
     all
 }
 
@@ -49,15 +50,15 @@ fn evidence(c: &mut Criterion) {
         group.throughput(Throughput::Elements(CELLS as u64));
         group.bench_function(format!("accumulate_then_read/{name}"), |b| {
             b.iter(|| {
-                let mut grid = EvidenceGrid::new(rule, CELLS, Some(DEFAULT_CLAMP));
+                let mut grid = EvidenceGrid::new(rule, CELLS, None);
                 for &(i, p) in &stream {
                     grid.fuse(i, p);
                 }
                 black_box(grid.probabilities())
             })
         });
-        // accumulation only: one measure + add + clamp per reading
-        let mut grid = EvidenceGrid::new(rule, CELLS, Some(DEFAULT_CLAMP));
+        // accumulation only: one measure + add per reading (no clamp, the default)
+        let mut grid = EvidenceGrid::new(rule, CELLS, None);
         group.throughput(Throughput::Elements(stream.len() as u64));
         group.bench_function(format!("accumulate/{name}"), |b| {
             b.iter(|| {
@@ -67,7 +68,7 @@ fn evidence(c: &mut Criterion) {
             })
         });
         // reading only: one inverse per cell, on a map that saw the stream once
-        let mut grid = EvidenceGrid::new(rule, CELLS, Some(DEFAULT_CLAMP));
+        let mut grid = EvidenceGrid::new(rule, CELLS, None);
         for &(i, p) in &stream {
             grid.fuse(i, p);
         }
@@ -109,5 +110,25 @@ fn fuzzy_and_dempster(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, evidence, fuzzy_and_dempster);
+/// The sweep's online fusion: every reading into the grids of all the
+/// frontier's 19 rules and the shared counters.
+fn online(c: &mut Criterion) {
+    let stream = readings();
+    let (cells, p): (Vec<usize>, Vec<f64>) = stream.iter().copied().unzip();
+    let rules = irmodel::experiment::frontier::FrontierConfig::default()
+        .all_rules()
+        .unwrap();
+    let mut group = c.benchmark_group("online");
+    group.throughput(Throughput::Elements((stream.len() * rules.len()) as u64));
+    group.bench_function(format!("update/{} rules", rules.len()), |b| {
+        b.iter(|| {
+            let mut f = OnlineFusion::new(&rules, CELLS, None);
+            f.update(&cells, &p);
+            black_box(f.counters().updates(0))
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, evidence, fuzzy_and_dempster, online);
 criterion_main!(benches);

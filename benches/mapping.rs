@@ -5,7 +5,7 @@
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use irmodel::arena::Arena;
 use irmodel::dataset::{Dataset, DatasetConfig};
-use irmodel::fusion::{Rule, DEFAULT_CLAMP};
+use irmodel::fusion::Rule;
 use irmodel::khepera::ir::IrSensors;
 use irmodel::khepera::sim::rng_for;
 use irmodel::khepera::Pose;
@@ -67,7 +67,7 @@ fn benches(c: &mut Criterion) {
         let r = Rule::parse(rule).unwrap();
         g.bench_function(
             format!("fuse a 1000-iteration survey, {rule} (cells)"),
-            |b| b.iter(|| black_box(s.fuse(r, Some(DEFAULT_CLAMP)))),
+            |b| b.iter(|| black_box(s.fuse(r, None))),
         );
     }
     g.finish();

@@ -12,7 +12,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use irmodel::arena::Arena;
 use irmodel::fusion::dempster::DempsterGrid;
 use irmodel::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
-use irmodel::fusion::{EvidenceGrid, Rule, DEFAULT_CLAMP};
+use irmodel::fusion::{EvidenceGrid, Rule};
 use irmodel::khepera::sim::rng_for;
 use irmodel::sonar::{random_pose, ModelConfig, SensorModel, SonarConfig, SonarRing};
 
@@ -47,7 +47,7 @@ fn bench(c: &mut Criterion) {
             }
         })
     });
-    let mut bayes = EvidenceGrid::new(Rule::Bayes { prior: 0.5 }, spec.len(), Some(DEFAULT_CLAMP));
+    let mut bayes = EvidenceGrid::new(Rule::Bayes { prior: 0.5 }, spec.len(), None);
     g.bench_function("simulate+model+fuse/bayes", |b| {
         b.iter(|| {
             k = (k + 1) % poses.len();
@@ -66,7 +66,7 @@ fn bench(c: &mut Criterion) {
     let mut ds = DempsterGrid::new(spec.len());
     let mut rules: Vec<EvidenceGrid> = [Rule::Bayes { prior: 0.5 }, Rule::J2, Rule::J5, Rule::J6]
         .into_iter()
-        .map(|r| EvidenceGrid::new(r, spec.len(), Some(DEFAULT_CLAMP)))
+        .map(|r| EvidenceGrid::new(r, spec.len(), None))
         .collect();
     g.bench_function("simulate+model+fuse/all-seven", |b| {
         b.iter(|| {

@@ -398,7 +398,8 @@ fn table2_end_to_end_on_a_tiny_configuration_is_reproducible() {
     }
     let csv = |d: &str| std::fs::read_to_string(tmp.path().join(d).join("table2.csv")).unwrap();
     assert_eq!(csv("r1"), csv("r2"));
-    let rows = irmodel::experiment::read_rows(&tmp.path().join("r1/table2.csv")).unwrap();
+    let rows: Vec<irmodel::experiment::ResultRow> =
+        irmodel::experiment::read_rows(&tmp.path().join("r1/table2.csv")).unwrap();
     assert_eq!(rows.len(), 4);
     assert!(rows
         .iter()

@@ -390,7 +390,7 @@ fn shard_folders(dir: &Path) -> Result<Vec<(PathBuf, ShardInfo)>> {
         let info: ShardInfo = crate::io::read_json(&folder.join("sweep.json"))?;
         if info.shard != s || info.experiment != info0.experiment || info.seeds != info0.seeds {
             return Err(Error::format(
-                &folder.join("sweep.json"),
+                folder.join("sweep.json"),
                 format!(
                     "not shard {index}/{count} of the same sweep as {}",
                     first.display()
@@ -424,7 +424,7 @@ pub fn run_merge(a: &MergeArgs) -> Result<()> {
         shards.push(read_rows_csv(&folder.join("rows.csv"))?);
         if crate::io::read_bytes(&folder.join("pairs.json"))? != pairs {
             return Err(Error::format(
-                &folder.join("pairs.json"),
+                folder.join("pairs.json"),
                 "other start/goal pairs than shard 1's",
             ));
         }

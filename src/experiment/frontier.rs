@@ -116,12 +116,7 @@ impl FrontierConfig {
         }
         self.all_rules()?;
         self.axes().validate()?;
-        if !(0.0..=1.0).contains(&self.mu_floor) {
-            return Err(Error::field(
-                "mu_floor",
-                format!("must be in [0, 1], got {}", self.mu_floor),
-            ));
-        }
+        super::check_mu_floor(self.mu_floor)?;
         self.map.validate()?;
         self.pairs.validate()
     }
@@ -336,11 +331,9 @@ fn verdicts(rows: &[SweepRow], base: &str) -> String {
 
 /// The frontier rows as CSV bytes (`frontier.csv`).
 pub fn frontier_csv(path: &Path, rows: &[SweepRow]) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(FrontierRow::of(r)?)
-            .map_err(|e| Error::format(path, e.to_string()))?;
-    }
-    w.into_inner()
-        .map_err(|e| Error::format(path, e.to_string()))
+    let rows = rows
+        .iter()
+        .map(FrontierRow::of)
+        .collect::<Result<Vec<_>>>()?;
+    super::report::rows_csv(path, &rows)
 }

@@ -194,6 +194,18 @@ impl PairsConfig {
     }
 }
 
+/// The floor under μ when A* reads a map (`mu_floor`) is a probability.
+pub fn check_mu_floor(mu_floor: f64) -> Result<()> {
+    if (0.0..=1.0).contains(&mu_floor) {
+        Ok(())
+    } else {
+        Err(Error::field(
+            "mu_floor",
+            format!("must be in [0, 1], got {mu_floor}"),
+        ))
+    }
+}
+
 /// The config list `field` is not empty and names each item once (a
 /// duplicate would make a "± 0" interval out of copies).
 pub fn check_unique<T: PartialEq>(

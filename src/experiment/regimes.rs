@@ -8,7 +8,7 @@ use super::frontier::{marked_ci, methods, paired, values};
 use super::report::{format_ci, markdown_table};
 use super::sweep::{Axes, Regime, SweepRow};
 use super::PairsConfig;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::fusion::Rule;
 use crate::mapping::MapConfig;
 use crate::planning::Connectivity;
@@ -78,12 +78,7 @@ impl RegimesConfig {
     pub fn validate(&self) -> Result<()> {
         super::check_unique("rules", &self.rules, Rule::name)?;
         self.axes.validate()?;
-        if !(0.0..=1.0).contains(&self.mu_floor) {
-            return Err(Error::field(
-                "mu_floor",
-                format!("must be in [0, 1], got {}", self.mu_floor),
-            ));
-        }
+        super::check_mu_floor(self.mu_floor)?;
         self.map.validate()?;
         self.pairs.validate()
     }

@@ -167,8 +167,9 @@ pub fn diagnostics_table(rows: &[ResultRow]) -> String {
     markdown_table(&headers, &body)
 }
 
-/// The result rows as CSV bytes (header, then one line per row).
-pub fn rows_csv(path: &Path, rows: &[ResultRow]) -> Result<Vec<u8>> {
+/// Rows as CSV bytes (header, then one line per row): result rows, sweep
+/// rows, frontier rows.
+pub fn rows_csv<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<Vec<u8>> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
         w.serialize(r)
@@ -178,8 +179,9 @@ pub fn rows_csv(path: &Path, rows: &[ResultRow]) -> Result<Vec<u8>> {
         .map_err(|e| Error::format(path, e.to_string()))
 }
 
-/// Reads result rows back (for reproducibility checks and re-summaries).
-pub fn read_rows(path: &Path) -> Result<Vec<ResultRow>> {
+/// Reads rows written by [`rows_csv`] back (result rows for
+/// reproducibility checks and re-summaries, sweep rows of a shard).
+pub fn read_rows<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
     let text = crate::io::read_string(path)?;
     let mut r = csv::Reader::from_reader(text.as_bytes());
     r.deserialize()
@@ -450,7 +452,7 @@ mod tests {
             text.contains("fuzzy-dombi,1,,,0.7,10.0,0.5,3.0,0.25,0.7,0.3,,\n"),
             "{text}"
         );
-        assert_eq!(read_rows(&p).unwrap(), rows);
+        assert_eq!(read_rows::<ResultRow>(&p).unwrap(), rows);
     }
 
     #[test]

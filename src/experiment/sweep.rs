@@ -457,23 +457,12 @@ pub fn plan_routes_with(
 
 /// Sweep rows as CSV bytes (a shard file).
 pub fn rows_csv(path: &Path, rows: &[SweepRow]) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r)
-            .map_err(|e| Error::format(path, e.to_string()))?;
-    }
-    w.into_inner()
-        .map_err(|e| Error::format(path, e.to_string()))
+    super::report::rows_csv(path, rows)
 }
 
 /// Reads a shard file back.
 pub fn read_rows_csv(path: &Path) -> Result<Vec<SweepRow>> {
-    let text = crate::io::read_string(path)?;
-    let mut r = csv::Reader::from_reader(text.as_bytes());
-    r.deserialize()
-        .enumerate()
-        .map(|(i, row)| row.map_err(|e| Error::format(path, format!("line {}: {e}", i + 2))))
-        .collect()
+    super::report::read_rows(path)
 }
 
 /// Puts the rows of all shards of a sweep of `n_units` units back in unit

@@ -11,7 +11,7 @@ use super::report::{
 use super::sweep::{execute, Axes, Keep, Plan, Shard, SweepOutput, SweepRow};
 use super::{check_unique, Pair, PairsConfig, ResultRow};
 use crate::arena::Arena;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::fusion::Rule;
 use crate::mapping::{InverseModel, MapConfig, PoseSource};
 use crate::metrics::{score_map, MapScores};
@@ -80,12 +80,7 @@ impl Table2Config {
     pub fn validate(&self) -> Result<()> {
         check_unique("rules", &self.rules, Rule::name)?;
         self.plan().axes.validate()?;
-        if !(0.0..=1.0).contains(&self.mu_floor) {
-            return Err(Error::field(
-                "mu_floor",
-                format!("must be in [0, 1], got {}", self.mu_floor),
-            ));
-        }
+        super::check_mu_floor(self.mu_floor)?;
         self.map.validate()?;
         self.pairs.validate()
     }
