@@ -920,6 +920,7 @@ fn evaluate_errors_are_one_line() {
     assert!(err.contains("bad.csv") && err.contains("line 2"), "{err}");
     // Neither --dataset nor --sweeps.
     assert!(!irmodel(&["evaluate", "--model", "m"], dir).status.success());
+}
 
 /// Every file of `dir` (relative path → bytes) but `timing.json`, the one
 /// output that differs between reruns.

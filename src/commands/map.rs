@@ -2,7 +2,7 @@
 //! writes `map.pgm`/`map.yaml` (ROS map_server), `map.csv`, `map.png`,
 //! `trajectory.csv`, `run.json` and `timing.json`.
 
-use super::{model_dir, mapping_model};
+use super::{mapping_model, model_dir};
 use crate::arena::Arena;
 use crate::error::Result;
 use crate::fusion::Rule;
