@@ -15,8 +15,8 @@
 /// Why 1 %: it is about the strongest claim the network's outputs back up.
 /// Measured on the default model (README, "Sound evidence"): of the cells it
 /// puts below 0.01 during mapping runs in the test arena (true pose, so only
-/// the sensor model errs), 0.8 % are occupied, and of those in [0.01, 0.02)
-/// 3.6 % — outputs of 1e−4 or 1e−5 are 15–60 times over-confident. So ε is
+/// the sensor model errs), 0.7 % are occupied, and of those in [0.01, 0.02)
+/// 2.2 % — outputs of 1e−4 or 1e−5 are up to 50 times over-confident. So ε is
 /// the level at which the error rate of the outputs below it matches it. The
 /// network never went above 0.98 there; 1 − ε bounds the other side alike.
 /// One reading then adds at most logit 4.6 (Bayes), 99 (J2) or ~10⁴ (J4),
