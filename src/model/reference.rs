@@ -39,7 +39,10 @@ pub struct ReferenceConfig {
     /// Samples per Adam step. Default 256.
     pub batch: usize,
     /// Adam steps; the learning rate follows a cosine from `learning_rate`
-    /// to 0 over them (burn's cosine-annealing scheduler). Default 20 000.
+    /// to 0 over them (burn's cosine-annealing scheduler). Default 180 000:
+    /// on the L set the block MSE has levelled off by then (0.0206 at 72k
+    /// steps, 0.0201 at 180k), while 20 000 steps left the validation MSE
+    /// at 0.043 instead of 0.030.
     pub steps: usize,
     /// Initial Adam learning rate, in (0, 1]. Default 0.003.
     pub learning_rate: f64,
@@ -57,7 +60,7 @@ impl Default for ReferenceConfig {
             hidden: vec![64, 64],
             scaling: online.scaling,
             batch: 256,
-            steps: 20_000,
+            steps: 180_000,
             learning_rate: 0.003,
             measure_every: 1000,
             seed: online.seed,
