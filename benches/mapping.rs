@@ -3,13 +3,17 @@
 //! survey into a map, and a whole default 1000-iteration map.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use irmodel::arena::Arena;
-use irmodel::dataset::{Dataset, DatasetConfig};
+use irmodel::world::arena::Arena;
+use irmodel::data::dataset::Dataset;
+use irmodel::data::generate::DatasetConfig;
 use irmodel::fusion::Rule;
-use irmodel::khepera::ir::IrSensors;
-use irmodel::khepera::sim::rng_for;
-use irmodel::khepera::Pose;
-use irmodel::mapping::{build_map, survey, MapConfig};
+use irmodel::robot::khepera::ir::IrSensors;
+use irmodel::robot::khepera::sim::rng_for;
+use irmodel::robot::khepera::Pose;
+use irmodel::fusion::EvidenceGrid;
+use irmodel::mapping::config::MapConfig;
+use irmodel::mapping::explore::explore;
+use irmodel::mapping::survey::survey_online;
 use irmodel::model::{train, InverseSensorModel, TrainConfig};
 use std::hint::black_box;
 
@@ -30,9 +34,9 @@ fn quick_model() -> InverseSensorModel {
         block: 1000,
         ..Default::default()
     };
-    let outcome = train(&ds, &arena, &cfg, &irmodel::progress::Silent).unwrap();
+    let outcome = train(&ds, &arena, &cfg, &irmodel::support::progress::Silent).unwrap();
     let dir = std::env::temp_dir().join(format!("irmodel-bench-model-{}", std::process::id()));
-    irmodel::model::training::save(&outcome, &dir).unwrap();
+    irmodel::model::folder::save(&outcome, &dir).unwrap();
     let m = InverseSensorModel::load(&dir).unwrap();
     let _ = std::fs::remove_dir_all(&dir);
     m
@@ -59,15 +63,29 @@ fn benches(c: &mut Criterion) {
     g.sample_size(20);
     g.throughput(Throughput::Elements(100));
     g.bench_function("sensing iterations with the network", |b| {
-        b.iter(|| black_box(survey(&arena, &model, &cfg, |_| {}).unwrap()))
+        b.iter(|| black_box(explore(&arena, &model, &cfg, |_, s| black_box(s.p.len())).unwrap()))
     });
-    let s = survey(&arena, &model, &MapConfig::default(), |_| {}).unwrap();
-    g.throughput(Throughput::Elements(s.fused_cells() as u64));
+    // The local maps of a default run, kept, then fused by each rule.
+    let mut local_maps: Vec<(Vec<usize>, Vec<f64>)> = Vec::new();
+    let stats = explore(&arena, &model, &MapConfig::default(), |_, s| {
+        local_maps.push((s.cells.to_vec(), s.p.to_vec()))
+    })
+    .unwrap();
+    let cells: usize = local_maps.iter().map(|l| l.0.len()).sum();
+    g.throughput(Throughput::Elements(cells as u64));
     for rule in ["bayes", "j2", "j5", "j6"] {
         let r = Rule::parse(rule).unwrap();
         g.bench_function(
             format!("fuse a 1000-iteration survey, {rule} (cells)"),
-            |b| b.iter(|| black_box(s.fuse(r, None))),
+            |b| {
+                b.iter(|| {
+                    let mut e = EvidenceGrid::new(r, stats.spec.len(), None);
+                    for (cells, p) in &local_maps {
+                        cells.iter().zip(p).for_each(|(&i, &v)| e.fuse(i, v));
+                    }
+                    black_box(e.probabilities())
+                })
+            },
         );
     }
     g.finish();
@@ -76,7 +94,8 @@ fn benches(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("default 1000-iteration j5 map", |b| {
         b.iter(|| {
-            black_box(build_map(&arena, &model, Rule::J5, &MapConfig::default(), |_| {}).unwrap())
+            let cfg = MapConfig::default();
+            black_box(survey_online(&arena, &model, &cfg, &[Rule::J5], true, |_| {}).unwrap())
         })
     });
     g.finish();

@@ -6,9 +6,10 @@
 //! beside burn's batched forward pass on the same cells.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use irmodel::arena::Arena;
-use irmodel::dataset::{Dataset, DatasetConfig};
-use irmodel::khepera::ir::IrSensors;
+use irmodel::world::arena::Arena;
+use irmodel::data::dataset::Dataset;
+use irmodel::data::generate::DatasetConfig;
+use irmodel::robot::khepera::ir::IrSensors;
 use irmodel::model::network::{inference_device, predict_rows};
 use irmodel::model::{self, features, InverseSensorModel, LocalMapSpec, TrainConfig};
 use std::hint::black_box;
@@ -36,7 +37,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("train 10000 batch-1 steps", |b| {
         b.iter(|| {
             black_box(
-                model::train(&d, &arena, &config, &irmodel::progress::Silent)
+                model::train(&d, &arena, &config, &irmodel::support::progress::Silent)
                     .unwrap()
                     .steps,
             )
@@ -44,8 +45,8 @@ fn bench(c: &mut Criterion) {
     });
 
     let dir = tempfile::tempdir().unwrap();
-    let o = model::train(&d, &arena, &config, &irmodel::progress::Silent).unwrap();
-    model::training::save(&o, dir.path()).unwrap();
+    let o = model::train(&d, &arena, &config, &irmodel::support::progress::Silent).unwrap();
+    model::folder::save(&o, dir.path()).unwrap();
     let m = InverseSensorModel::load(dir.path()).unwrap();
     // 613 cells: the R = 70 mm, 5 mm lattice (the default R = 60 mm has 441).
     let cells = LocalMapSpec {

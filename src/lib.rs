@@ -8,20 +8,37 @@
 //!
 //! ## Layers
 //!
-//! Each module uses only the modules listed before it (a test,
-//! `tests/layering.rs`, reads `src/` and checks this list):
+//! The tree reads as the paper's concepts, each folder one of them, and
+//! each module uses only the modules listed before it (a test,
+//! `tests/layering.rs`, reads `src/` and checks this list, and within each
+//! folder the order its `mod.rs` gives):
 //!
 //! <!-- layers -->
-//! `error`, `limits`, `io`, `staged`, `rng`, `progress`, `geometry`, `grid`,
-//! `arena`, `coverage`, `khepera`, `csvfields`, `sweep`, `calibrate`,
-//! `dataset`, `dataset_import`, `model`, `fusion`, `mapping`, `planning`,
-//! `metrics`, `diagnostics`, `sonar`, `experiment`, `plot`, `commands`
+//! `support`, `world`, `robot`, `calibration`, `data`, `model`, `fusion`,
+//! `mapping`, `planning`, `evaluation`, `plot`, `experiment`, `commands`
 //! <!-- /layers -->
 //!
+//! - `support`: plumbing (errors, limits, atomic I/O, staged output
+//!   folders, CSV tables, random streams, progress);
+//! - `world`: geometry, grids and ROS map files, arenas, ray casting, the
+//!   ideal map;
+//! - `robot`: the Khepera simulator and the sonar robot of Table 1;
+//! - `calibration`: sweep files and fitting the IR model to them;
+//! - `data`: training sets (generated, imported);
+//! - `model`: the inverse sensor model (burn);
+//! - `fusion`: Bayes, the pseudo-information rules, fuzzy and
+//!   Dempster–Shafer fusion;
+//! - `mapping`: the Fig. 17 loop;
+//! - `planning`: A* and the routes of start/goal pairs;
+//! - `evaluation`: eqs. (34)–(36), coverage, diagnostics, statistics;
+//! - `plot`: PNG figures;
+//! - `experiment`: Table 1, Table 2 and the studies built on the sweep
+//!   engine, each writing its own outputs;
+//! - `commands`: one file per subcommand.
+//!
 //! The library proper ends with `experiment`: it prints nothing and knows
-//! no command line. `plot` draws what the library produces; `commands` (one
-//! file per subcommand) is the only layer that prints, draws progress bars
-//! or decides policy, and `main.rs` only parses arguments.
+//! no command line. `commands` is the only layer that prints, draws
+//! progress bars or decides policy, and `main.rs` only parses arguments.
 //!
 //! Fusing two agreeing readings with Bayes and with J2 (EQUATIONS.md §1):
 //! ```
@@ -31,31 +48,18 @@
 //! assert!((bayes - 0.84483).abs() < 1e-5 && (j2 - 0.80222).abs() < 1e-5);
 //! ```
 
-pub mod arena;
-pub mod calibrate;
+pub mod calibration;
 pub mod commands;
-pub mod coverage;
-pub mod csvfields;
-pub mod dataset;
-pub mod dataset_import;
-pub mod diagnostics;
-pub mod error;
+pub mod data;
+pub mod evaluation;
 pub mod experiment;
 pub mod fusion;
-pub mod geometry;
-pub mod grid;
-pub mod io;
-pub mod khepera;
-pub mod limits;
 pub mod mapping;
-pub mod metrics;
 pub mod model;
 pub mod planning;
 pub mod plot;
-pub mod progress;
-pub mod rng;
-pub mod sonar;
-pub mod staged;
-pub mod sweep;
+pub mod robot;
+pub mod support;
+pub mod world;
 
-pub use error::{Error, Result};
+pub use support::error::{Error, Result};

@@ -4,7 +4,7 @@
 //! Stated tolerances, per sensor unless said otherwise (the worst errors
 //! seen over seeds 1, 5, 12, 99, 777, 2024 are under half of these):
 //! - effective half-reading distance d½ + λ·ln(gain) within 0.5 mm (gain and
-//!   d½ separately are not identifiable: see `irmodel::calibrate`);
+//!   d½ separately are not identifiable: see `irmodel::calibration::fit`);
 //! - decay length λ within 5 %; cone δ½ and incidence exponent n within 15 %;
 //! - the wall's reading against incidence angle (−40° … 40°) at the truth's
 //!   d½ within 20 counts;
@@ -16,12 +16,14 @@
 //!   profile's, and within 5 % (+0.5 count) of the true profile's own MAE
 //!   (the noise floor).
 
-use irmodel::calibrate::{assess, calibrate, crossing, model_curve, FitConfig};
-use irmodel::khepera::ir::IrSensors;
-use irmodel::khepera::profile::IrProfile;
-use irmodel::khepera::sim::rng_for;
-use irmodel::khepera::N_SENSORS;
-use irmodel::sweep::{simulate, steps, SweepRow, Target};
+use irmodel::calibration::assess::{assess, crossing, model_curve};
+use irmodel::calibration::fit::{calibrate, FitConfig};
+use irmodel::robot::khepera::ir::IrSensors;
+use irmodel::robot::khepera::profile::IrProfile;
+use irmodel::robot::khepera::sim::rng_for;
+use irmodel::robot::khepera::N_SENSORS;
+use irmodel::calibration::sweep::{simulate, steps, SweepRow};
+use irmodel::calibration::target::Target;
 use rand::Rng;
 
 /// A perturbed profile drawn from `seed`: every fitted parameter of every

@@ -217,7 +217,7 @@ fn map_writes_every_file_round_trips_and_is_reproducible() {
         );
     }
     // map.yaml + map.pgm read back agree with the full-precision CSV to 1/255.
-    let loaded = irmodel::grid::load_map(&dir.join("map.yaml")).unwrap();
+    let loaded = irmodel::world::ros_map::load_map(&dir.join("map.yaml")).unwrap();
     let csv = std::fs::read_to_string(dir.join("map.csv")).unwrap();
     let rows: Vec<Vec<f64>> = csv
         .lines()
@@ -398,12 +398,13 @@ fn table2_end_to_end_on_a_tiny_configuration_is_reproducible() {
     }
     let csv = |d: &str| std::fs::read_to_string(tmp.path().join(d).join("table2.csv")).unwrap();
     assert_eq!(csv("r1"), csv("r2"));
-    let rows: Vec<irmodel::experiment::ResultRow> =
-        irmodel::experiment::read_rows(&tmp.path().join("r1/table2.csv")).unwrap();
+    use irmodel::experiment::row::{read_result_rows, Metric};
+    let rows = read_result_rows(&tmp.path().join("r1/table2.csv")).unwrap();
     assert_eq!(rows.len(), 4);
-    assert!(rows
-        .iter()
-        .all(|r| r.sum_len_m.unwrap() > 0.0 && r.fitness > 0.0 && r.fitness <= 1.0));
+    assert!(rows.iter().all(|r| {
+        let fitness = r.get(Metric::Fitness).unwrap();
+        r.get(Metric::SumLen).unwrap() > 0.0 && fitness > 0.0 && fitness <= 1.0
+    }));
     for f in [
         "table2.md",
         "pairs.json",
@@ -448,9 +449,9 @@ fn table2_end_to_end_on_a_tiny_configuration_is_reproducible() {
 #[test]
 fn a_ros_map_can_be_the_arena() {
     let tmp = tempfile::tempdir().unwrap();
-    let arena = irmodel::arena::Arena::load("khepera-maze").unwrap();
-    let ideal = irmodel::arena::ideal_probabilities(&arena.ideal_map(arena.grid_spec(0.005, 0)));
-    irmodel::grid::save_map(&ideal, tmp.path(), "floor").unwrap();
+    let arena = irmodel::world::arena::Arena::load("khepera-maze").unwrap();
+    let ideal = irmodel::world::ideal::ideal_probabilities(&arena.ideal_map(arena.grid_spec(0.005, 0)));
+    irmodel::world::ros_map::save_map(&ideal, tmp.path(), "floor").unwrap();
     let vector = ok(
         &[
             "sense",
@@ -871,9 +872,13 @@ fn evaluate_scores_sweeps_and_datasets() {
         ],
         dir,
     );
+    // Any model maps, the reference learner included.
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("reference"), "{err}");
-    assert!(!dir.join("map").exists());
+    assert!(o.status.success(), "{err}");
+    let run: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("map/run.json")).unwrap()).unwrap();
+    assert!(run["fitness"].as_f64().unwrap() > 0.75, "{run}");
+    assert!(dir.join("map/map.csv").is_file());
 
     // The text form names both targets; the same run twice, the same bytes.
     let text = ok(&["evaluate", "--model", model, "--sweeps", "s.csv"], dir);
@@ -1002,7 +1007,7 @@ fn sweeps_give_the_same_bytes_on_1_or_n_threads_and_sharded_then_merged() {
         ],
         tmp.path(),
     );
-    assert!(e.contains("--shard 2/2"), "{e}");
+    assert!(e.contains("shard 2/2"), "{e}");
     assert!(!tmp.path().join("m2").exists());
     let e = fails(
         &[

@@ -7,10 +7,11 @@
 //! release for all parsers on one core), from a fixed seed, so a run is
 //! reproducible; `PROPTEST_CASES=5000` fuzzes harder.
 
-use irmodel::arena::Arena;
-use irmodel::dataset::{parse_poses, Dataset, DatasetConfig, Manifest};
-use irmodel::grid::{decode_image, load_map, parse_map_yaml};
-use irmodel::khepera::ir::IrSensors;
+use irmodel::world::arena::Arena;
+use irmodel::data::dataset::{parse_poses, Dataset, Manifest};
+use irmodel::data::generate::DatasetConfig;
+use irmodel::world::ros_map::{decode_image, load_map, parse_map_yaml};
+use irmodel::robot::khepera::ir::IrSensors;
 use irmodel::model::{self, InverseSensorModel, TrainConfig};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestRunner};
@@ -308,7 +309,7 @@ fn model_metadata_and_weights() {
         block: 100,
         ..Default::default()
     };
-    let outcome = model::train(d, &arena, &config, &irmodel::progress::Silent).unwrap();
+    let outcome = model::train(d, &arena, &config, &irmodel::support::progress::Silent).unwrap();
     let dir = tmp().join("model");
     model::save(&outcome, &dir).unwrap();
     let metadata = std::fs::read(dir.join("metadata.json")).unwrap();
@@ -325,10 +326,10 @@ fn model_metadata_and_weights() {
     let meta: serde_json::Value = serde_json::from_slice(&metadata).unwrap();
     let layout: model::FeatureLayout = serde_json::from_value(meta["layout"].clone()).unwrap();
     fuzz("model.bpk", vec![weights], |b| {
-        let sha = irmodel::io::sha256_hex(b);
+        let sha = irmodel::support::io::sha256_hex(b);
         let mut m = meta.clone();
         m["model_sha256"] = sha.clone().into();
-        m["layout_sha256"] = model::layout_sha256(&sha, &layout, &[10]).into();
+        m["layout_sha256"] = model::metadata::layout_sha256(&sha, &layout, &[10]).into();
         std::fs::write(dir.join("metadata.json"), m.to_string()).unwrap();
         std::fs::write(dir.join("model.bpk"), b).unwrap();
         InverseSensorModel::load(&dir)
@@ -339,14 +340,17 @@ fn model_metadata_and_weights() {
 
 #[test]
 fn experiment_configs() {
-    use irmodel::experiment::{table1::Table1Config, table2::Table2Config};
+    use irmodel::experiment::khepera::Experiment;
+    use irmodel::experiment::table1::Table1Config;
     type Load = fn(&std::path::Path) -> Result<(), String>;
     let configs: [(&str, &str, Load); 2] = [
         ("table1", "t1.toml", |p| {
             Table1Config::load(p).map(|_| ()).map_err(|e| e.to_string())
         }),
         ("table2", "t2.toml", |p| {
-            Table2Config::load(p).map(|_| ()).map_err(|e| e.to_string())
+            Experiment::load("table2", Some(p))
+                .map(|_| ())
+                .map_err(|e| e.to_string())
         }),
     ];
     for (name, file, load) in configs {
@@ -361,7 +365,7 @@ fn experiment_configs() {
 fn pose_and_reading_files() {
     let poses = b"x,y,theta_deg\n0.1,0.1,0\n0.3,0.17,90\n-1,2.5,-720\n".to_vec();
     fuzz("poses CSV", vec![poses], |b| {
-        irmodel::khepera::read_pose_file(&write("p.csv", b))
+        irmodel::robot::khepera::read_pose_file(&write("p.csv", b))
             .map(|_| ())
             .map_err(|e| e.to_string())
     });
@@ -378,7 +382,7 @@ fn pose_and_reading_files() {
 fn ir_profiles_sweeps_and_recorded_readings() {
     let profile = repo("experiments/sweeps/robot-b.toml");
     fuzz("IR profile TOML", vec![profile], |b| {
-        irmodel::khepera::profile::IrProfile::from_toml(Path::new("p.toml"), &text(b))
+        irmodel::robot::khepera::profile::IrProfile::from_toml(Path::new("p.toml"), &text(b))
             .map(|_| ())
             .map_err(|e| e.to_string())
     });
@@ -389,14 +393,14 @@ fn ir_profiles_sweeps_and_recorded_readings() {
         .collect();
     let cylinder = b"target,radius_mm,gap_mm,bearing_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7\n# c\ncylinder,12.5,9,-30,1,2,3,4,5,6,7,1023\nwall,,5,0,0,0,0,0,0,0,0,0\n".to_vec();
     fuzz("sweep CSV", vec![sweep, cylinder], |b| {
-        irmodel::sweep::parse(Path::new("s.csv"), &text(b))
+        irmodel::calibration::sweep::parse(Path::new("s.csv"), &text(b))
             .map(|_| ())
             .map_err(|e| e.to_string())
     });
     let arena = Arena::load("l-obstacle").unwrap();
     let recorded = b"x,y,theta_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7,point,rotation\n0.1,0.1,0,1,2,3,4,5,6,7,8,4,1\n0.1,0.1,90,1,2,3,4,5,6,7,8,4,0\n0.5,0.5,-45,9,9,9,9,9,9,9,9,2,0\n".to_vec();
     fuzz("recorded readings CSV", vec![recorded], |b| {
-        irmodel::dataset_import::parse_readings(Path::new("r.csv"), &text(b), &arena)
+        irmodel::data::import::parse_readings(Path::new("r.csv"), &text(b), &arena)
             .map(|_| ())
             .map_err(|e| e.to_string())
     });

@@ -89,7 +89,7 @@ fn fixture() -> &'static Path {
         ok(&["map", "--model", "model", "--iterations", "30", "--out", "good-map"], d);
         w(
             "t2.toml",
-            b"model = \"model\"\ndataset = \"ds\"\nrules = [\"bayes\", \"j5\"]\niterations = 30\nresolution = 0.01\n[pairs]\ncount = 2\n",
+            b"model = \"model\"\nrules = [\"bayes\", \"j5\"]\niterations = 30\nresolution = 0.01\n[pairs]\ncount = 2\n",
         );
         ok(
             &["experiment", "table2", "--config", "t2.toml", "--seeds", "1", "--out", "good-t2"],
@@ -118,10 +118,15 @@ fn fixture() -> &'static Path {
         let t2 = |name: &str, extra: &str| {
             w(
                 name,
-                format!("model = \"no-model\"\ndataset = \"no-ds\"\n{extra}\n").as_bytes(),
+                format!("model = \"no-model\"\n{extra}\n").as_bytes(),
             )
         };
         t2("t2-iter.toml", "iterations = 1000000000000");
+        t2("t2-dataset.toml", "dataset = \"ds\"");
+        w(
+            "regimes-iter.toml",
+            b"model = \"no-model\"\n[map]\niterations = 5\n",
+        );
         t2("t2-pairs0.toml", "[pairs]\ncount = 0");
         t2("t2-duprules.toml", "rules = [\"bayes\", \"bayes\", \"j1\"]");
         t2("t2-res0.toml", "resolution = 0.0");
@@ -187,10 +192,10 @@ fn fixture() -> &'static Path {
         }
         let mut longer = bpk.clone();
         longer.extend_from_slice(&[0; 8]);
-        let sha = irmodel::io::sha256_hex(&longer);
+        let sha = irmodel::support::io::sha256_hex(&longer);
         let layout = serde_json::from_value(meta["layout"].clone()).unwrap();
         let mut m = meta.clone();
-        m["layout_sha256"] = irmodel::model::layout_sha256(&sha, &layout, &[10]).into();
+        m["layout_sha256"] = irmodel::model::metadata::layout_sha256(&sha, &layout, &[10]).into();
         m["model_sha256"] = sha.into();
         model("model-trailing", &m, &longer);
         tmp
@@ -282,6 +287,30 @@ const CASES: &[Case] = &[
             "good-t2",
         ],
         "IRMODEL_MAX_UPDATES",
+    ),
+    case(
+        "a config key no experiment reads (table2 `dataset`)",
+        &[
+            "experiment",
+            "table2",
+            "--config",
+            "t2-dataset.toml",
+            "--out",
+            "good-t2",
+        ],
+        "`dataset` is not a key",
+    ),
+    case(
+        "a config key the axes set (regimes `[map] iterations`)",
+        &[
+            "experiment",
+            "regimes",
+            "--config",
+            "regimes-iter.toml",
+            "--out",
+            "good-t2",
+        ],
+        "`map.iterations` is set per regime",
     ),
     case(
         "margin cells (table1)",
@@ -878,10 +907,8 @@ fn reruns_replace_the_folder_and_are_byte_identical() {
     let d = tmp.path();
     let model = fixture().join("model");
     let m = model.to_str().unwrap();
-    let dataset = fixture().join("ds");
-    let ds = dataset.to_str().unwrap();
     let cfg = |rules: &str| {
-        format!("model = {m:?}\ndataset = {ds:?}\nrules = [{rules}]\niterations = 30\nresolution = 0.01\n[pairs]\ncount = 2\n")
+        format!("model = {m:?}\nrules = [{rules}]\niterations = 30\nresolution = 0.01\n[pairs]\ncount = 2\n")
     };
     std::fs::write(d.join("three.toml"), cfg("\"bayes\", \"j2\", \"j5\"")).unwrap();
     std::fs::write(d.join("two.toml"), cfg("\"bayes\", \"j2\"")).unwrap();

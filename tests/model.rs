@@ -2,11 +2,12 @@
 //! saving and loading round-trip, bad model folders give clear errors,
 //! and training is deterministic. Run in release mode.
 
-use irmodel::arena::Arena;
-use irmodel::dataset::{Dataset, DatasetConfig};
-use irmodel::khepera::ir::IrSensors;
+use irmodel::world::arena::Arena;
+use irmodel::data::dataset::Dataset;
+use irmodel::data::generate::DatasetConfig;
+use irmodel::robot::khepera::ir::IrSensors;
 use irmodel::model::{self, InputScaling, InverseSensorModel, TrainConfig};
-use irmodel::progress::Silent;
+use irmodel::support::progress::Silent;
 use std::path::Path;
 use std::sync::OnceLock;
 
@@ -32,7 +33,7 @@ fn quick(max_steps: usize) -> TrainConfig {
 fn saved_model(dir: &Path) -> model::TrainOutcome {
     let (d, a) = dataset();
     let o = model::train(d, a, &quick(4000), &Silent).unwrap();
-    model::training::save(&o, dir).unwrap();
+    model::folder::save(&o, dir).unwrap();
     o
 }
 
@@ -69,7 +70,7 @@ fn save_load_round_trips_to_identical_outputs() {
     assert_eq!(m.metadata().dataset.hash, dataset().0.hash());
     assert_eq!(
         m.model_hash(),
-        irmodel::io::file_sha256(&dir.path().join("model.bpk")).unwrap()
+        irmodel::support::io::file_sha256(&dir.path().join("model.bpk")).unwrap()
     );
     let cells = m.spec().cells();
     let ir = dataset().0.samples[5].ir;
@@ -121,9 +122,9 @@ fn corrupted_or_missing_model_file_is_a_clear_error() {
         good[..good.len() / 2].to_vec(),
     ] {
         std::fs::write(&path, &bytes).unwrap();
-        let sha = irmodel::io::sha256_hex(&bytes);
+        let sha = irmodel::support::io::sha256_hex(&bytes);
         let layout = serde_json::from_value(meta["layout"].clone()).unwrap();
-        meta["layout_sha256"] = model::layout_sha256(&sha, &layout, &[10]).into();
+        meta["layout_sha256"] = model::metadata::layout_sha256(&sha, &layout, &[10]).into();
         meta["model_sha256"] = sha.into();
         std::fs::write(&meta_path, meta.to_string()).unwrap();
         let e = InverseSensorModel::load(dir.path())
@@ -163,7 +164,7 @@ fn trailing_bytes_and_an_edited_layout_are_refused() {
     longer.extend_from_slice(&[0u8; 16]);
     std::fs::write(&path, &longer).unwrap();
     let mut meta = good_meta.clone();
-    let sha = irmodel::io::sha256_hex(&longer);
+    let sha = irmodel::support::io::sha256_hex(&longer);
     meta["model_sha256"] = sha.clone().into();
     std::fs::write(&meta_path, meta.to_string()).unwrap();
     let e = load().unwrap_err();
@@ -172,7 +173,7 @@ fn trailing_bytes_and_an_edited_layout_are_refused() {
         "the layout is tied to the old weights: {e}"
     );
     let layout = serde_json::from_value(meta["layout"].clone()).unwrap();
-    meta["layout_sha256"] = model::layout_sha256(&sha, &layout, &[10]).into();
+    meta["layout_sha256"] = model::metadata::layout_sha256(&sha, &layout, &[10]).into();
     std::fs::write(&meta_path, meta.to_string()).unwrap();
     let e = load().unwrap_err();
     assert!(e.contains("model.bpk") && e.contains("trailing"), "{e}");
@@ -259,7 +260,7 @@ fn hidden_and_scaling_round_trip_and_are_checked_on_load() {
     let o = model::train(d, a, &config, &Silent).unwrap();
     assert_eq!(o.model.weight_shapes(), [[12, 4], [4, 1]]);
     let dir = tempfile::tempdir().unwrap();
-    model::training::save(&o, dir.path()).unwrap();
+    model::folder::save(&o, dir.path()).unwrap();
     let m = InverseSensorModel::load(dir.path()).unwrap();
     let meta = m.metadata();
     assert_eq!(meta.hidden_layers, [4]);
@@ -309,7 +310,7 @@ fn hidden_and_scaling_round_trip_and_are_checked_on_load() {
         five(v);
         let layout = serde_json::from_value(v["layout"].clone()).unwrap();
         let sha = v["model_sha256"].as_str().unwrap().to_string();
-        v["layout_sha256"] = model::layout_sha256(&sha, &layout, &[5]).into();
+        v["layout_sha256"] = model::metadata::layout_sha256(&sha, &layout, &[5]).into();
     });
     assert!(e.contains("model.bpk") && e.contains("shape"), "{e}");
     // Hidden layers that disagree with the architecture or `hidden`.

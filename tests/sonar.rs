@@ -1,21 +1,21 @@
 //! The sonar robot, its sensor model (eqs. 20–25, 33) and the Table 1
 //! experiment, checked on hand-computed cases.
 
-use irmodel::arena::Arena;
-use irmodel::experiment::report::rows_csv;
+use irmodel::world::arena::Arena;
+use irmodel::experiment::row::{result_csv, Metric};
 use irmodel::experiment::table1::{run_table1, Method, Table1Config};
 use irmodel::fusion::dempster::DempsterGrid;
 use irmodel::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
 use irmodel::fusion::{EvidenceGrid, Rule};
-use irmodel::geometry::Vec2;
-use irmodel::grid::GridSpec;
-use irmodel::khepera::sim::rng_for;
-use irmodel::khepera::Pose;
-use irmodel::progress::Silent;
-use irmodel::sonar::model::{
+use irmodel::world::geometry::Vec2;
+use irmodel::world::grid::GridSpec;
+use irmodel::robot::khepera::sim::rng_for;
+use irmodel::robot::khepera::Pose;
+use irmodel::support::progress::Silent;
+use irmodel::robot::sonar::model::{
     directivity, f_e, f_o, m1, m2, probability, CellEvidence, ModelConfig, Reading, SensorModel,
 };
-use irmodel::sonar::{SonarConfig, SonarRing};
+use irmodel::robot::sonar::{SonarConfig, SonarRing};
 use std::path::Path;
 
 const EPS: f64 = 1e-12;
@@ -393,21 +393,23 @@ fn tiny_experiment_end_to_end_is_reproducible() {
     assert_eq!(rows.len(), 7);
     for (row, m) in rows.iter().zip(Method::ALL) {
         assert_eq!(row.method, m.name());
-        assert_eq!(row.sum_len_m.is_some(), m.planned());
-        assert!(row.fitness > 0.5 && row.fitness <= 1.0, "{row:?}");
-        if let Some(len) = row.sum_len_m {
+        assert_eq!(row.get(Metric::SumLen).is_some(), m.planned());
+        let fitness = row.get(Metric::Fitness).unwrap();
+        assert!(fitness > 0.5 && fitness <= 1.0, "{row:?}");
+        if let Some(len) = row.get(Metric::SumLen) {
             assert!(len > 3.0 * 0.4 * 25.0, "{row:?}"); // 3 pairs, each ≥ 10 m apart
         }
     }
     assert!(report.markdown.contains("| PINFO J5 (`j5`) |"));
-    let csv = |r: &[irmodel::experiment::ResultRow]| rows_csv(Path::new("t.csv"), r).unwrap();
+    let csv =
+        |r: &[irmodel::experiment::row::ResultRow]| result_csv(Path::new("t.csv"), r).unwrap();
     // the same seed again gives the same bytes
     let again = run_table1(&config, &[1], &Silent).unwrap();
     assert_eq!(csv(&again.rows), csv(rows));
     // the pairs can be read back and reused
     let dir = tempfile::tempdir().unwrap();
     let pairs = dir.path().join("pairs.json");
-    irmodel::io::write_json(&pairs, &report.pairs).unwrap();
+    irmodel::support::io::write_json(&pairs, &report.pairs).unwrap();
     config.pairs.file = Some(pairs);
     let reused = run_table1(&config, &[1], &Silent).unwrap();
     assert_eq!(csv(&reused.rows), csv(rows));

@@ -3,9 +3,10 @@
 //! against fitted readings.
 
 use super::wrote;
-use crate::calibrate::{calibrate, describe, FitConfig};
-use crate::error::Result;
-use crate::khepera::profile::IrProfile;
+use crate::calibration::fit::{calibrate, FitConfig};
+use crate::calibration::report::describe;
+use crate::support::error::Result;
+use crate::robot::khepera::profile::IrProfile;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -21,7 +22,7 @@ pub struct CalibrateArgs {
     #[arg(long, value_name = "FILE.png")]
     pub png: Option<PathBuf>,
     /// Profile the fit starts from and is gently pulled toward: `default` or a profile file.
-    #[arg(long, default_value = crate::khepera::profile::DEFAULT_NAME)]
+    #[arg(long, default_value = crate::robot::khepera::profile::DEFAULT_NAME)]
     pub start: String,
     /// Weight of the pull toward the start profile (0: none).
     #[arg(long, allow_negative_numbers = true, default_value_t = FitConfig::default().prior_weight)]
@@ -33,12 +34,12 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
     let mut rows = Vec::new();
     let mut sources = Vec::new();
     for f in &a.sweeps {
-        let r = crate::sweep::load(f)?;
+        let r = crate::calibration::sweep::load(f)?;
         sources.push(format!(
             "{} ({} rows, sha256 {})",
             f.display(),
             r.len(),
-            crate::io::file_sha256(f)?
+            crate::support::io::file_sha256(f)?
         ));
         rows.extend(r);
     }
@@ -71,7 +72,7 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         describe(&cal.after),
     );
     let png = a.png.clone().unwrap_or_else(|| a.out.with_extension("png"));
-    crate::io::write_string(&a.out, &cal.profile.to_toml(&header))?;
+    crate::support::io::write_string(&a.out, &cal.profile.to_toml(&header))?;
     crate::plot::calibration::plot_calibration(&rows, &cal.profile, &png)?;
     eprintln!(
         "fitted {} rows in {seconds:.1} s: MAE on informative readings {:.1} -> {:.1} counts (RMSE {:.1} -> {:.1})",

@@ -3,11 +3,12 @@
 //! built-in recipe (`--recipe training-mix`);
 //! `irmodel dataset import`: builds one from readings a real robot recorded.
 
-use crate::dataset::{Dataset, DatasetConfig};
-use crate::error::Result;
-use crate::khepera::ir::IrSensors;
-use crate::khepera::profile::IrProfile;
-use crate::staged::StagedDir;
+use crate::data::dataset::Dataset;
+use crate::data::generate::DatasetConfig;
+use crate::support::error::Result;
+use crate::robot::khepera::ir::IrSensors;
+use crate::robot::khepera::profile::IrProfile;
+use crate::support::staged::StagedDir;
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
 
@@ -69,7 +70,7 @@ pub struct GenerateArgs {
     #[arg(long)]
     pub no_noise: bool,
     /// IR profile the simulated robot senses with: `default` or a profile file (`irmodel calibrate` writes one).
-    #[arg(long, value_name = "PROFILE.toml", default_value = crate::khepera::profile::DEFAULT_NAME)]
+    #[arg(long, value_name = "PROFILE.toml", default_value = crate::robot::khepera::profile::DEFAULT_NAME)]
     pub ir_profile: String,
 }
 
@@ -82,7 +83,7 @@ pub fn run(a: &DatasetArgs) -> Result<()> {
 
 fn import(a: &ImportArgs) -> Result<()> {
     let profile = a.ir_profile.as_deref().map(IrProfile::load).transpose()?;
-    let d = crate::dataset_import::import(&a.readings, &a.arena, profile.as_ref())?;
+    let d = crate::data::import::import(&a.readings, &a.arena, profile.as_ref())?;
     let staged = StagedDir::new(&a.out)?;
     d.save(staged.path())?;
     staged.commit()?;

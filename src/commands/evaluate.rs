@@ -6,13 +6,13 @@
 //! one is given or found, as text or JSON, optionally drawn to a PNG.
 
 use super::{model_dir, model_or_default, train::DEFAULT_REFERENCE_DIR, wrote};
-use crate::arena::Arena;
-use crate::dataset::Dataset;
-use crate::error::Result;
+use crate::world::arena::Arena;
+use crate::data::dataset::Dataset;
+use crate::support::error::Result;
 use crate::model::evaluate::{side_by_side, side_by_side_overall};
 use crate::model::samples::{evaluate_dataset, evaluate_sweeps, Subset};
 use crate::model::{Evaluator, InverseSensorModel, Report};
-use crate::sweep::SweepRow;
+use crate::calibration::sweep::SweepRow;
 use clap::Args;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
@@ -67,10 +67,10 @@ impl Truth {
             None => {
                 let mut rows = Vec::new();
                 for f in &a.sweeps {
-                    rows.extend(crate::sweep::load(f)?);
+                    rows.extend(crate::calibration::sweep::load(f)?);
                 }
                 if rows.is_empty() {
-                    return Err(crate::error::Error::invalid(
+                    return Err(crate::support::error::Error::invalid(
                         "--sweeps: the sweep files hold no rows to score",
                     ));
                 }
@@ -112,10 +112,10 @@ impl Truth {
 fn score(dir: PathBuf, model: InverseSensorModel, truth: &Truth) -> Result<Scored> {
     // The work, local maps × cells, within the cell-update limit.
     let cells = model.spec().cells().len();
-    crate::limits::current().check(
-        crate::limits::Quantity::Updates,
+    crate::support::limits::current().check(
+        crate::support::limits::Quantity::Updates,
         &format!("{} local maps × {cells} cells", truth.maps()),
-        crate::limits::Size::product(&[truth.maps() as u64, cells as u64]),
+        crate::support::limits::Size::product(&[truth.maps() as u64, cells as u64]),
     )?;
     let (evaluator, scope, by_target) = match truth {
         Truth::Dataset { data, arenas, .. } => {

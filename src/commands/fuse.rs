@@ -1,7 +1,7 @@
 //! `irmodel fuse`: fuses a few probabilities by a rule (eq. 11/15) and
 //! prints the result, or a JSON report.
 
-use crate::error::Result;
+use crate::support::error::Result;
 use crate::fusion::{FusionError, Rule};
 use clap::Args;
 use serde::Serialize;

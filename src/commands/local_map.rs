@@ -3,7 +3,7 @@
 //! in the robot frame, x forward, y left), optionally drawn to a PNG.
 
 use super::wrote;
-use crate::error::{Error, Result};
+use crate::support::error::{Error, Result};
 use crate::model::inference::{local_maps_csv, parse_reading, read_readings};
 use crate::model::InverseSensorModel;
 use clap::Args;

@@ -2,16 +2,16 @@
 //! writes `map.pgm`/`map.yaml` (ROS map_server), `map.csv`, `map.png`,
 //! `trajectory.csv`, `run.json` and `timing.json`.
 
-use super::{mapping_model, model_dir};
-use crate::arena::Arena;
-use crate::error::Result;
+use super::{model_dir, model_or_default};
+use crate::world::arena::Arena;
+use crate::support::error::Result;
 use crate::fusion::Rule;
-use crate::geometry::Vec2;
-use crate::khepera::Pose;
-use crate::mapping::{MapConfig, PoseSource};
+use crate::world::geometry::Vec2;
+use crate::robot::khepera::Pose;
+use crate::mapping::config::{MapConfig, PoseSource};
 use crate::plot::map::Overlay;
-use crate::progress::Progress;
-use crate::staged::StagedDir;
+use crate::support::progress::Progress;
+use crate::support::staged::StagedDir;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -105,33 +105,33 @@ pub fn run(a: &MapArgs) -> Result<()> {
     // trajectory.csv grow with the iterations: about 128 bytes each, as
     // much as 8 stored cell updates, so the update limit bounds them.
     let iterations = config.iterations as u64;
-    crate::limits::current().check(
-        crate::limits::Quantity::Updates,
+    crate::support::limits::current().check(
+        crate::support::limits::Quantity::Updates,
         &format!(
             "`--iterations` {iterations} × 8 (the paths and trajectory.csv kept per iteration)"
         ),
-        crate::limits::Size::product(&[iterations, 8]),
+        crate::support::limits::Size::product(&[iterations, 8]),
     )?;
     let staged = StagedDir::new(&a.out)?;
-    let model = mapping_model(a.model.as_deref())?;
+    let model = model_or_default(a.model.as_deref())?;
     // Fused online (one evidence grid): memory does not grow with the iterations.
-    crate::mapping::check_local_size(&config, model.spec().radius_m)?;
+    crate::mapping::reach::check_local_size(&config, model.spec().radius_m)?;
     let bar = super::Bar::new();
     bar.start(config.iterations as u64, &format!("map {}", rule.name()));
     let t0 = std::time::Instant::now();
     let survey =
-        crate::mapping::survey_online(&arena, &model, &config, &[rule], true, |_| bar.advance(1))?;
+        crate::mapping::survey::survey_online(&arena, &model, &config, &[rule], true, |_| bar.advance(1))?;
     let map = survey.map(0);
     let seconds = t0.elapsed().as_secs_f64();
     bar.finish();
     let ideal = arena.ideal_map(map.spec);
-    let scores = crate::metrics::score_with_reference(&map, &ideal)?;
+    let scores = crate::evaluation::metrics::score_with_reference(&map, &ideal)?;
     let out = staged.path();
-    crate::grid::save_map(&map, out, "map")?;
-    crate::io::write_string(&out.join("map.csv"), &crate::grid::to_csv(&map))?;
-    crate::io::write_string(
+    crate::world::ros_map::save_map(&map, out, "map")?;
+    crate::support::io::write_string(&out.join("map.csv"), &crate::world::ros_map::to_csv(&map))?;
+    crate::support::io::write_string(
         &out.join("trajectory.csv"),
-        &crate::mapping::trajectory_csv(&survey.true_path, &survey.estimated_path),
+        &crate::mapping::survey::trajectory_csv(&survey.true_path, &survey.estimated_path),
     )?;
     let overlays = [
         Overlay {
@@ -172,7 +172,7 @@ pub fn run(a: &MapArgs) -> Result<()> {
         "cross_entropy": scores.map.cross_entropy,
         "uninformed": scores.uninformed,
     });
-    crate::io::write_json(&out.join("run.json"), &run)?;
+    crate::support::io::write_json(&out.join("run.json"), &run)?;
     super::write_timing(
         out,
         &serde_json::json!({

@@ -2,6 +2,11 @@
 //! arguments into library configs, calls the library, writes the files and
 //! prints. It is the only layer that prints, draws progress bars or decides
 //! policy (such as training the built-in default model when it is missing).
+//!
+//! Files in dependency order: [`sense`], [`dataset`], [`calibrate`],
+//! [`sweep`], [`train`], [`evaluate`], [`local_map`], [`map`], [`plan`],
+//! [`score`], [`fuse`], [`experiment`], [`plot`]; none uses another, and
+//! this folder's helpers serve them all.
 
 pub mod calibrate;
 pub mod dataset;
@@ -17,8 +22,9 @@ pub mod sense;
 pub mod sweep;
 pub mod train;
 
-use crate::dataset::{Dataset, DatasetConfig};
-use crate::error::Result;
+use crate::data::dataset::Dataset;
+use crate::data::generate::DatasetConfig;
+use crate::support::error::Result;
 use crate::model::InverseSensorModel;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
@@ -29,7 +35,7 @@ pub const DEFAULT_MODEL_DIR: &str = "models/khepera-12-10-1";
 pub const DEFAULT_DATASET_DIR: &str = "datasets/khepera-l";
 
 /// A progress bar on stderr (hidden when stderr is not a terminal), as the
-/// library's [`Progress`](crate::progress::Progress) observer.
+/// library's [`Progress`](crate::support::progress::Progress) observer.
 pub struct Bar(ProgressBar);
 
 impl Bar {
@@ -44,7 +50,7 @@ impl Default for Bar {
     }
 }
 
-impl crate::progress::Progress for Bar {
+impl crate::support::progress::Progress for Bar {
     fn start(&self, total: u64, label: &str) {
         self.0
             .set_draw_target(indicatif::ProgressDrawTarget::stderr());
@@ -76,7 +82,7 @@ pub fn dataset_or_default(dir: Option<&Path>) -> Result<Dataset> {
     builtin_or_given(
         dir,
         DEFAULT_DATASET_DIR,
-        crate::dataset::MANIFEST_FILE,
+        crate::data::dataset::MANIFEST_FILE,
         Dataset::load,
         |d| {
             eprintln!(
@@ -106,19 +112,6 @@ pub fn model_or_default(dir: Option<&Path>) -> Result<InverseSensorModel> {
             InverseSensorModel::load(d)
         },
     )
-}
-
-/// [`model_or_default`] for mapping: a reference learner is refused, it is
-/// for comparison only.
-pub fn mapping_model(dir: Option<&Path>) -> Result<InverseSensorModel> {
-    let model = model_or_default(dir)?;
-    if model.metadata().reference {
-        return Err(crate::error::Error::invalid(format!(
-            "{}: a reference learner (`irmodel train --reference`) is for comparison with `irmodel evaluate` only, not for mapping",
-            model_dir(dir).display()
-        )));
-    }
-    Ok(model)
 }
 
 /// The policy of both: a folder the user gave is only loaded; the built-in
@@ -155,18 +148,18 @@ pub fn wrote(path: &Path) {
 }
 
 /// Reads the process-wide settings from the environment before a command
-/// runs: the work-size limits (`IRMODEL_MAX_*`, see [`crate::limits`]) and
+/// runs: the work-size limits (`IRMODEL_MAX_*`, see [`crate::support::limits`]) and
 /// the failure-injection hook `IRMODEL_FAIL_AFTER_WRITES` (see
-/// [`crate::io::fail_after_writes`]).
+/// [`crate::support::io::fail_after_writes`]).
 pub fn setup() -> Result<()> {
-    crate::limits::install(crate::limits::Limits::from_env()?);
+    crate::support::limits::install(crate::support::limits::Limits::from_env()?);
     if let Ok(v) = std::env::var("IRMODEL_FAIL_AFTER_WRITES") {
         let n = v.trim().parse::<u64>().map_err(|_| {
             crate::Error::invalid(format!(
                 "IRMODEL_FAIL_AFTER_WRITES=`{v}`: expected a number of writes"
             ))
         })?;
-        crate::io::fail_after_writes(n);
+        crate::support::io::fail_after_writes(n);
     }
     Ok(())
 }
@@ -174,7 +167,7 @@ pub fn setup() -> Result<()> {
 /// Writes `timing.json` (wall-clock figures, kept apart so that every other
 /// output of a run is byte-identical across reruns).
 pub fn write_timing(dir: &Path, timing: &serde_json::Value) -> Result<()> {
-    crate::io::write_json(&dir.join("timing.json"), timing)
+    crate::support::io::write_json(&dir.join("timing.json"), timing)
 }
 
 /// The process exit status of a command's result; an error is printed as
@@ -187,10 +180,4 @@ pub fn exit(result: Result<()>) -> std::process::ExitCode {
             std::process::ExitCode::FAILURE
         }
     }
-}
-
-/// A map as `dir/<name>.pgm` + `.yaml` (ROS) and `.csv` (full precision).
-pub fn save_map_files(map: &crate::grid::ProbabilityGrid, dir: &Path, name: &str) -> Result<()> {
-    crate::grid::save_map(map, dir, name)?;
-    crate::io::write_string(&dir.join(format!("{name}.csv")), &crate::grid::to_csv(map))
 }

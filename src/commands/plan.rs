@@ -1,12 +1,15 @@
 //! `irmodel plan`: an A* route (eqs. 26–32) on a map, with its length and
 //! safety α_d (eq. 36), printed as one JSON object.
 
-use crate::arena::{classify, Arena, CellClass};
-use crate::error::{Error, Result};
-use crate::geometry::Vec2;
-use crate::grid::{load_map, Grid, LoadedMap};
-use crate::metrics::{perimeter_distances, safety, SAFETY_GAMMA};
-use crate::planning::{astar, route_length_m, Connectivity};
+use crate::world::arena::Arena;
+use crate::world::ideal::{classify, CellClass};
+use crate::support::error::{Error, Result};
+use crate::world::geometry::Vec2;
+use crate::world::grid::Grid;
+use crate::world::ros_map::{load_map, LoadedMap};
+use crate::evaluation::distance::perimeter_distances;
+use crate::evaluation::metrics::{safety, SAFETY_GAMMA};
+use crate::planning::astar::{astar, route_length_m, Connectivity};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -30,13 +33,13 @@ pub struct PlanArgs {
 }
 
 /// The ideal map to measure safety against: the arena's (the map, read
-/// from `path`, must cover the arena: [`crate::coverage::check_covers`]),
+/// from `path`, must cover the arena: [`crate::evaluation::coverage::check_covers`]),
 /// or, without an arena, the map's own cells above its occupied threshold.
 fn reference_ideal(map: &LoadedMap, path: &Path, arena: Option<&str>) -> Result<Grid<CellClass>> {
     match arena {
         Some(a) => {
             let arena = Arena::load(a)?;
-            crate::coverage::check_covers(&map.grid.spec, &arena)
+            crate::evaluation::coverage::check_covers(&map.grid.spec, &arena)
                 .map_err(|e| Error::format(path, e.to_string()))?;
             Ok(arena.ideal_map(map.grid.spec))
         }
@@ -73,7 +76,7 @@ pub fn run(a: &PlanArgs) -> Result<()> {
     let (start, goal) = (locate("start", &a.start)?, locate("goal", &a.goal)?);
     let route = astar(&map.grid, start, goal, a.connectivity)?;
     let dist = perimeter_distances(&ideal);
-    let alpha = safety(&route.cells, &dist, SAFETY_GAMMA, spec.resolution);
+    let alpha = safety(&route.cells, &dist, SAFETY_GAMMA);
     let cells: Vec<[usize; 2]> = route
         .cells
         .iter()
@@ -81,7 +84,7 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         .collect();
     let out = serde_json::json!({
         "cost": route.cost,
-        "length_m": route_length_m(&route, spec.resolution),
+        "length_m": route_length_m(&route.cells, spec.resolution),
         "alpha_d": alpha,
         "alpha_d_unit": "grid cells",
         "connectivity": a.connectivity.to_string(),

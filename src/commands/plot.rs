@@ -2,12 +2,13 @@
 //! training curve), each written as a PNG.
 
 use super::{model_or_default, wrote};
-use crate::arena::Arena;
-use crate::dataset::{test_poses, Dataset, MANIFEST_FILE};
-use crate::error::Result;
-use crate::khepera::ir::IrSensors;
-use crate::khepera::IrReading;
-use crate::rng::{rng_for, stream};
+use crate::world::arena::Arena;
+use crate::data::dataset::{Dataset, MANIFEST_FILE};
+use crate::data::generate::test_poses;
+use crate::support::error::Result;
+use crate::robot::khepera::ir::IrSensors;
+use crate::robot::khepera::IrReading;
+use crate::support::rng::{rng_for, stream};
 use clap::Subcommand;
 use std::path::PathBuf;
 
@@ -26,7 +27,7 @@ pub enum PlotCommand {
     /// The simulated IR reading against distance and incidence angle, per sensor.
     IrResponse {
         /// IR profile: `default` or a profile file (`irmodel calibrate` writes one).
-        #[arg(long, value_name = "PROFILE.toml", default_value = crate::khepera::profile::DEFAULT_NAME)]
+        #[arg(long, value_name = "PROFILE.toml", default_value = crate::robot::khepera::profile::DEFAULT_NAME)]
         ir_profile: String,
         #[arg(long, default_value = "experiments/plots/ir-response.png")]
         out: PathBuf,
@@ -82,7 +83,7 @@ pub fn run(cmd: &PlotCommand) -> Result<()> {
             wrote(out);
         }
         PlotCommand::IrResponse { ir_profile, out } => {
-            let profile = crate::khepera::profile::IrProfile::load(ir_profile)?;
+            let profile = crate::robot::khepera::profile::IrProfile::load(ir_profile)?;
             crate::plot::ir::plot_ir_response(&IrSensors::new(profile), out)?;
             wrote(out);
         }
@@ -123,7 +124,7 @@ pub fn run(cmd: &PlotCommand) -> Result<()> {
         }
         PlotCommand::Training { model, out } => {
             let meta: crate::model::ModelMetadata =
-                crate::io::read_json(&model.join(crate::model::METADATA_FILE))?;
+                crate::support::io::read_json(&model.join(crate::model::METADATA_FILE))?;
             let curve = crate::model::read_curve(model)?;
             crate::plot::training::plot_training_curve(&curve, meta.training.target_mse, out)?;
             wrote(out);

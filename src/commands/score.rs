@@ -1,9 +1,9 @@
 //! `irmodel score`: a map's fitness (eq. 34), augmented occupancy (eq. 35)
 //! and cross-entropy against an arena, beside the uninformed map's, as JSON.
 
-use crate::arena::Arena;
-use crate::error::{Error, Result};
-use crate::grid::load_map;
+use crate::world::arena::Arena;
+use crate::support::error::{Error, Result};
+use crate::world::ros_map::load_map;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -20,10 +20,10 @@ pub struct ScoreArgs {
 pub fn run(a: &ScoreArgs) -> Result<()> {
     let map = load_map(&a.map)?;
     let arena = Arena::load(&a.arena)?;
-    crate::coverage::check_covers(&map.grid.spec, &arena)
+    crate::evaluation::coverage::check_covers(&map.grid.spec, &arena)
         .map_err(|e| crate::Error::format(&a.map, e.to_string()))?;
     let ideal = arena.ideal_map(map.grid.spec);
-    let report = crate::metrics::score_with_reference(&map.grid, &ideal)?;
+    let report = crate::evaluation::metrics::score_with_reference(&map.grid, &ideal)?;
     let json = serde_json::to_string_pretty(&report)
         .map_err(|e| Error::invalid(format!("cannot encode the scores: {e}")))?;
     println!("{json}");

@@ -1,10 +1,10 @@
 //! `irmodel sense`: the 8 raw IR readings of the simulated Khepera at given poses.
 
-use crate::arena::Arena;
-use crate::error::{Error, Result};
-use crate::khepera::ir::IrSensors;
-use crate::khepera::{parse_pose, read_pose_file, Pose, BODY_RADIUS};
-use crate::rng::{rng_for, stream};
+use crate::world::arena::Arena;
+use crate::support::error::{Error, Result};
+use crate::robot::khepera::ir::IrSensors;
+use crate::robot::khepera::{parse_pose, read_pose_file, Pose, BODY_RADIUS};
+use crate::support::rng::{rng_for, stream};
 use clap::Args;
 use std::path::PathBuf;
 
@@ -30,7 +30,7 @@ pub struct SenseArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// IR profile: `default` or a profile file (`irmodel calibrate` writes one).
-    #[arg(long, value_name = "PROFILE.toml", default_value = crate::khepera::profile::DEFAULT_NAME)]
+    #[arg(long, value_name = "PROFILE.toml", default_value = crate::robot::khepera::profile::DEFAULT_NAME)]
     pub ir_profile: String,
 }
 
@@ -59,7 +59,7 @@ pub fn run(a: &SenseArgs) -> Result<()> {
             "no poses: give --pose X,Y,THETA_DEG or --poses FILE.csv",
         ));
     }
-    let sensors = IrSensors::new(crate::khepera::profile::IrProfile::load(&a.ir_profile)?);
+    let sensors = IrSensors::new(crate::robot::khepera::profile::IrProfile::load(&a.ir_profile)?);
     let mut rng = rng_for(a.seed, stream::SENSOR_NOISE);
     let mut out = String::new();
     for (label, pose) in &all {

@@ -2,12 +2,14 @@
 //! calibration, or the worked example of the README), and how well a
 //! profile reproduces measured sweeps.
 
-use crate::calibrate::{assess, describe};
-use crate::error::{Error, Result};
-use crate::khepera::ir::IrSensors;
-use crate::khepera::profile::{IrProfile, DEFAULT_NAME};
-use crate::rng::{rng_for, stream};
-use crate::sweep::{Target, MAX_GAP_MM, MAX_RADIUS_MM};
+use crate::calibration::assess::assess;
+use crate::calibration::report::describe;
+use crate::support::error::{Error, Result};
+use crate::robot::khepera::ir::IrSensors;
+use crate::robot::khepera::profile::{IrProfile, DEFAULT_NAME};
+use crate::support::rng::{rng_for, stream};
+use crate::calibration::sweep::{MAX_GAP_MM, MAX_RADIUS_MM};
+use crate::calibration::target::Target;
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 
@@ -108,7 +110,7 @@ fn parse_values(flag: &str, s: &str, lo: f64, hi: f64) -> Result<Vec<f64>> {
             if (b - a) / step >= MAX_ROWS as f64 {
                 return Err(bad(format!("more than {MAX_ROWS} values")));
             }
-            crate::sweep::steps(a, b, step)
+            crate::calibration::sweep::steps(a, b, step)
         }
         [_] => s.split(',').map(num).collect::<Result<Vec<f64>>>()?,
         _ => return Err(bad("expected FROM:TO:STEP or a comma-separated list".into())),
@@ -136,14 +138,14 @@ fn simulate(a: &SimulateArgs) -> Result<()> {
     }
     let sensors = IrSensors::new(profile);
     let mut rng = rng_for(a.seed, stream::SWEEP_NOISE);
-    let rows = crate::sweep::simulate(
+    let rows = crate::calibration::sweep::simulate(
         &sensors,
         &targets,
         &gaps,
         &bearings,
         (!a.no_noise).then_some(&mut rng),
     );
-    crate::io::write_string(&a.out, &crate::sweep::to_csv(&rows))?;
+    crate::support::io::write_string(&a.out, &crate::calibration::sweep::to_csv(&rows))?;
     eprintln!("wrote {} rows to {}", rows.len(), a.out.display());
     Ok(())
 }
@@ -152,7 +154,7 @@ fn check(a: &CheckArgs) -> Result<()> {
     let profile = IrProfile::load(&a.profile)?;
     let mut rows = Vec::new();
     for f in &a.sweeps {
-        rows.extend(crate::sweep::load(f)?);
+        rows.extend(crate::calibration::sweep::load(f)?);
     }
     print!(
         "profile {} (sha256 {})\n{}",

@@ -4,12 +4,12 @@
 //! folder and its training curve, and prints the validation scores.
 
 use super::{dataset_or_default, wrote, Bar};
-use crate::arena::Arena;
-use crate::dataset::Dataset;
-use crate::error::Result;
-use crate::model::reference::{train_reference, ReferenceConfig};
-use crate::model::{InputScaling, TrainConfig, TrainOutcome, CURVE_PNG};
-use crate::staged::StagedDir;
+use crate::world::arena::Arena;
+use crate::data::dataset::Dataset;
+use crate::support::error::Result;
+use crate::model::reference::train_reference;
+use crate::model::{InputScaling, ReferenceConfig, TrainConfig, TrainOutcome, CURVE_PNG};
+use crate::support::staged::StagedDir;
 use clap::Args;
 use std::path::{Path, PathBuf};
 

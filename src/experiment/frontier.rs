@@ -6,15 +6,19 @@
 //! Every rule is fused on the same robot runs (paired, one per seed), the
 //! maps are scored (eqs. 34, 35 and the diagnostics) and planned on for each
 //! base cost λ (route cost Σ (λ + μ); λ = 0 is eq. 27). One sweep
-//! ([`super::sweep`]) with a single regime.
+//! ([`super::engine`]) with a single regime.
 
-use super::report::{format_ci, markdown_table, mean_ci95};
-use super::sweep::{Axes, SweepRow};
-use super::PairsConfig;
-use crate::error::{Error, Result};
+use super::engine::{Axes, Keep, Settings};
+use super::pairs::PairsConfig;
+use super::report::{format_ci, headers, markdown_table, marked_ci, methods, paired, values_of};
+use super::row::{rows_csv, Key, Metric, ResultRow, UnitRow};
+use crate::evaluation::stats::{excludes_zero, mean_ci95};
 use crate::fusion::Rule;
-use crate::mapping::MapConfig;
-use crate::planning::Connectivity;
+use crate::mapping::config::MapConfig;
+use crate::planning::astar::Connectivity;
+use crate::plot::frontier::FrontierPoint;
+use crate::support::error::{Error, Result};
+use crate::support::table::Cell;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -24,7 +28,6 @@ use std::path::{Path, PathBuf};
 pub struct FrontierConfig {
     pub arena: String,
     pub model: Option<PathBuf>,
-    pub dataset: Option<PathBuf>,
     /// The exponents q of `pow:q` (a log grid).
     pub q: Vec<f64>,
     /// Named rules at their own rows; the first is the baseline of the paired differences.
@@ -47,7 +50,6 @@ impl Default for FrontierConfig {
         FrontierConfig {
             arena: t2.arena,
             model: None,
-            dataset: None,
             q: vec![
                 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.5, 2.0, 3.0, 4.0,
             ],
@@ -63,12 +65,6 @@ impl Default for FrontierConfig {
 }
 
 impl FrontierConfig {
-    pub fn load(path: &Path) -> Result<FrontierConfig> {
-        let cfg: FrontierConfig = crate::io::read_config(path, &FrontierConfig::default(), &[])?;
-        cfg.validate().map_err(|e| e.in_file(path))?;
-        Ok(cfg)
-    }
-
     /// Every rule of the sweep: the named rules, `pow:q`, then `tbayes:w`.
     pub fn all_rules(&self) -> Result<Vec<Rule>> {
         let mut rules = self.rules.clone();
@@ -83,42 +79,27 @@ impl FrontierConfig {
                     .map_err(|e| Error::field("tbayes", e.to_string()))?,
             );
         }
-        super::check_unique("rules", &rules, Rule::name)?;
         Ok(rules)
     }
 
     /// The frontier as a sweep: one regime, every rule, each λ.
-    pub fn plan(&self) -> Result<super::sweep::Plan> {
-        Ok(super::sweep::Plan {
-            arena: self.arena.clone(),
-            map: self.map.clone(),
-            rules: self.all_rules()?,
-            axes: self.axes(),
-            pairs: self.pairs.clone(),
-            connectivity: self.connectivity,
-            mu_floor: self.mu_floor,
-        })
-    }
-
-    pub fn axes(&self) -> Axes {
-        Axes {
-            base_cost: self.base_cost.clone(),
-            ..Axes::single(&self.map, 0.0)
-        }
-    }
-
-    pub fn validate(&self) -> Result<()> {
+    pub fn settings(&self) -> Result<Settings> {
         if self.rules.first() != Some(&Rule::Bayes { prior: 0.5 }) {
             return Err(Error::field(
                 "rules",
                 "must start with `bayes`, the baseline",
             ));
         }
-        self.all_rules()?;
-        self.axes().validate()?;
-        super::check_mu_floor(self.mu_floor)?;
-        self.map.validate()?;
-        self.pairs.validate()
+        Ok(Settings {
+            arena: self.arena.clone(),
+            map: self.map.clone(),
+            rules: self.all_rules()?,
+            axes: Axes::single(&self.map, self.base_cost.clone()),
+            pairs: self.pairs.clone(),
+            connectivity: self.connectivity,
+            mu_floor: self.mu_floor,
+            keep: Keep::None,
+        })
     }
 }
 
@@ -135,106 +116,85 @@ pub fn q_of(rule: &Rule) -> Option<f64> {
     }
 }
 
-/// One row of `frontier.csv`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct FrontierRow {
-    pub method: String,
-    pub q: Option<f64>,
-    pub seed: u64,
-    pub sum_len_m: f64,
-    pub sum_alpha_d: f64,
-    pub fitness: f64,
-    pub augmented_occupancy: f64,
-    pub coverage: f64,
-    pub updates_median: f64,
-    pub conflict_share: f64,
-    pub fitness_observed: f64,
-    pub cross_entropy: f64,
-    pub routes_through_obstacles: usize,
-    pub route_unobserved_share: f64,
+/// The q of a method name, if it has one.
+fn q_of_method(method: &str) -> Option<f64> {
+    Rule::parse(method).ok().and_then(|r| q_of(&r))
 }
 
-impl FrontierRow {
-    pub fn of(r: &SweepRow) -> Result<FrontierRow> {
-        let rule = Rule::parse(&r.method).map_err(|e| Error::invalid(e.to_string()))?;
-        Ok(FrontierRow {
-            method: r.method.clone(),
-            q: q_of(&rule),
-            seed: r.seed,
-            sum_len_m: r.sum_len_m,
-            sum_alpha_d: r.sum_alpha_d,
-            fitness: r.fitness,
-            augmented_occupancy: r.augmented_occupancy,
-            coverage: r.coverage,
-            updates_median: r.updates_median,
-            conflict_share: r.conflict_share,
-            fitness_observed: r.fitness_observed,
-            cross_entropy: r.cross_entropy,
-            routes_through_obstacles: r.routes_through_obstacles,
-            route_unobserved_share: r.route_unobserved_share,
-        })
-    }
-}
-
-/// One number of a row.
-pub type Metric = fn(&SweepRow) -> f64;
-
-/// The quantities the frontier reports: header, digits, value.
-pub const METRICS: [(&str, usize, Metric); 7] = [
-    ("Σ Len (m)", 2, |r| r.sum_len_m),
-    ("Σ α_d", 1, |r| r.sum_alpha_d),
-    ("fitness", 4, |r| r.fitness),
-    ("a_O", 0, |r| r.augmented_occupancy),
-    ("fitness (observed)", 4, |r| r.fitness_observed),
-    ("cross-entropy", 4, |r| r.cross_entropy),
-    ("routes through obstacles", 2, |r| {
-        r.routes_through_obstacles as f64
-    }),
+/// `frontier.csv`: method, q, seed, then every metric.
+const KEYS: [Key<ResultRow>; 3] = [
+    ("method", |r| Cell::Text(r.method.clone())),
+    ("q", |r| q_of_method(&r.method).map_or(Cell::Empty, Cell::Real)),
+    ("seed", |r| Cell::Count(r.seed)),
 ];
 
-/// The methods of `rows`, in first-seen order.
-pub fn methods(rows: &[SweepRow]) -> Vec<&str> {
-    let mut out: Vec<&str> = Vec::new();
-    for r in rows {
-        if !out.contains(&r.method.as_str()) {
-            out.push(&r.method);
-        }
-    }
-    out
-}
+/// The quantities the frontier's tables report, with their decimals.
+const VIEW: [(Metric, usize); 7] = [
+    (Metric::SumLen, 2),
+    (Metric::SumAlphaD, 1),
+    (Metric::Fitness, 4),
+    (Metric::AugmentedOccupancy, 0),
+    (Metric::FitnessObserved, 4),
+    (Metric::CrossEntropy, 4),
+    (Metric::RoutesThroughObstacles, 2),
+];
 
-/// Values of `f` for `method`, in row (seed) order.
-pub fn values(rows: &[SweepRow], method: &str, f: Metric) -> Vec<f64> {
-    rows.iter().filter(|r| r.method == method).map(f).collect()
-}
-
-/// Per-seed differences method − baseline of `f` (same unit, same λ).
-pub fn paired(rows: &[SweepRow], method: &str, baseline: &str, f: Metric) -> Vec<f64> {
+/// The rows of one λ.
+fn at_lambda(rows: &[UnitRow], lambda: f64) -> Vec<ResultRow> {
     rows.iter()
-        .filter(|r| r.method == method)
-        .filter_map(|r| {
-            let b = rows
-                .iter()
-                .find(|x| x.method == baseline && x.unit == r.unit && x.base_cost == r.base_cost)?;
-            Some(f(r) - f(b))
+        .filter(|r| r.base_cost == lambda)
+        .map(|r| r.row.clone())
+        .collect()
+}
+
+/// Per λ: `frontier.csv` and `frontier.png` (the first λ in `dir`, the
+/// others in `dir/lambda-<λ>/`), then `frontier.md` in `dir`.
+pub fn write_tables(
+    config: &FrontierConfig,
+    seeds: &[u64],
+    rows: &[UnitRow],
+    dir: &Path,
+) -> Result<()> {
+    for (k, &lambda) in config.base_cost.iter().enumerate() {
+        let at = at_lambda(rows, lambda);
+        let sub = if k == 0 {
+            dir.to_path_buf()
+        } else {
+            dir.join(format!("lambda-{lambda}"))
+        };
+        let csv = sub.join("frontier.csv");
+        crate::support::io::write_atomic(&csv, &rows_csv(&csv, &at, &KEYS, |r| &r.metrics)?)?;
+        let title = format!(
+            "P^-q frontier, λ = {lambda} ({} seeds, mean ± 95 % CI)",
+            seeds.len()
+        );
+        crate::plot::frontier::plot_frontier(&points(&at), &title, &sub.join("frontier.png"))?;
+    }
+    crate::support::io::write_string(&dir.join("frontier.md"), &markdown(config, seeds, rows))
+}
+
+/// Every rule's mean and CI of the plotted metrics.
+fn points(rows: &[ResultRow]) -> Vec<FrontierPoint> {
+    methods(rows)
+        .into_iter()
+        .filter_map(|m| {
+            let ci = |metric| mean_ci95(&values_of(rows, m, metric));
+            Some(FrontierPoint {
+                method: m.to_string(),
+                rule: Rule::parse(m).ok()?,
+                q: q_of_method(m),
+                len: ci(Metric::SumLen),
+                alpha: ci(Metric::SumAlphaD),
+                fitness: ci(Metric::Fitness),
+                augmented_occupancy: ci(Metric::AugmentedOccupancy),
+            })
         })
         .collect()
 }
 
-/// "mean ± ci", with `*` when the 95 % CI excludes 0.
-pub fn marked_ci(d: &[f64], digits: usize) -> String {
-    let (m, h) = mean_ci95(d);
-    let star = if h.is_finite() && m.abs() > h {
-        " *"
-    } else {
-        ""
-    };
-    format!("{}{star}", format_ci(d, digits))
-}
-
 /// `frontier.md`: per λ, mean ± 95 % CI of every rule and the paired
 /// differences against Bayes (`*`: beyond the seed-to-seed noise).
-pub fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[SweepRow]) -> String {
+fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[UnitRow]) -> String {
     let base = config.rules[0].name();
     let mut s = format!(
         "# The P^−q frontier\n\n\
@@ -253,28 +213,17 @@ pub fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[SweepRow]) -> St
         super::report::clamp_text(config.map.clamp),
         e = crate::fusion::READING_EPSILON,
     );
-    let mut headers = vec!["method", "q"];
-    headers.extend(METRICS.iter().map(|m| m.0));
+    let headers = headers(&["method", "q"], &VIEW);
+    let q_text = |m: &str| q_of_method(m).map_or("–".to_string(), |q| format!("{q}"));
     for &lambda in &config.base_cost {
-        let at: Vec<SweepRow> = rows
-            .iter()
-            .filter(|r| r.base_cost == lambda)
-            .cloned()
-            .collect();
-        let q_text = |m: &str| {
-            Rule::parse(m)
-                .ok()
-                .and_then(|r| q_of(&r))
-                .map_or("–".to_string(), |q| format!("{q}"))
-        };
+        let at = at_lambda(rows, lambda);
         let summary: Vec<Vec<String>> = methods(&at)
             .iter()
             .map(|m| {
                 let mut row = vec![m.to_string(), q_text(m)];
                 row.extend(
-                    METRICS
-                        .iter()
-                        .map(|(_, d, f)| format_ci(&values(&at, m, *f), *d)),
+                    VIEW.iter()
+                        .map(|&(metric, d)| format_ci(&values_of(&at, m, metric), d)),
                 );
                 row
             })
@@ -285,9 +234,8 @@ pub fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[SweepRow]) -> St
             .map(|m| {
                 let mut row = vec![format!("{m} − {base}"), q_text(m)];
                 row.extend(
-                    METRICS
-                        .iter()
-                        .map(|(_, d, f)| marked_ci(&paired(&at, m, &base, *f), *d)),
+                    VIEW.iter()
+                        .map(|&(metric, d)| marked_ci(&paired(&at, m, &base, metric), d)),
                 );
                 row
             })
@@ -303,16 +251,15 @@ pub fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[SweepRow]) -> St
     s
 }
 
-/// Which rules beat the baseline on both route axes, and whether tempered
-/// Bayes reaches the same trade-offs.
-fn verdicts(rows: &[SweepRow], base: &str) -> String {
+/// Which rules beat the baseline on both route axes.
+fn verdicts(rows: &[ResultRow], base: &str) -> String {
     let mut better = Vec::new();
     let mut lines = String::from("\n### Reading\n\n");
     for m in methods(rows).into_iter().filter(|m| *m != base) {
-        let (dl, hl) = mean_ci95(&paired(rows, m, base, |r| r.sum_len_m));
-        let (da, ha) = mean_ci95(&paired(rows, m, base, |r| r.sum_alpha_d));
-        let sig = |d: f64, h: f64| h.is_finite() && d.abs() > h;
-        if sig(da, ha) && da < 0.0 && !(sig(dl, hl) && dl > 0.0) {
+        let len = paired(rows, m, base, Metric::SumLen);
+        let alpha = paired(rows, m, base, Metric::SumAlphaD);
+        let (dl, da) = (mean_ci95(&len).0, mean_ci95(&alpha).0);
+        if excludes_zero(&alpha) && da < 0.0 && !(excludes_zero(&len) && dl > 0.0) {
             better.push(format!("{m} (Σ α_d {da:+.1}, Σ Len {dl:+.2} m)"));
         }
     }
@@ -327,13 +274,4 @@ fn verdicts(rows: &[SweepRow], base: &str) -> String {
         ));
     }
     lines
-}
-
-/// The frontier rows as CSV bytes (`frontier.csv`).
-pub fn frontier_csv(path: &Path, rows: &[SweepRow]) -> Result<Vec<u8>> {
-    let rows = rows
-        .iter()
-        .map(FrontierRow::of)
-        .collect::<Result<Vec<_>>>()?;
-    super::report::rows_csv(path, &rows)
 }

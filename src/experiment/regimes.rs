@@ -2,16 +2,16 @@
 //! J5 and J6 under several sources of conflicting evidence — how often dead
 //! reckoning is re-calibrated (every 50 / 250 iterations or never), how long
 //! the robot maps (250 / 1000 / 4000 iterations) and, optionally, doubled
-//! odometry slip. One sweep ([`super::sweep`]) over those axes.
+//! odometry slip. One sweep ([`super::engine`]) over those axes.
 
-use super::frontier::{marked_ci, methods, paired, values};
-use super::report::{format_ci, markdown_table};
-use super::sweep::{Axes, Regime, SweepRow};
-use super::PairsConfig;
-use crate::error::Result;
+use super::engine::{Axes, Keep, Settings};
+use super::pairs::PairsConfig;
+use super::report::{format_ci, markdown_table, marked_ci, methods, paired, values_of};
+use super::row::{unit_csv, Metric, Regime, ResultRow, UnitRow};
 use crate::fusion::Rule;
-use crate::mapping::MapConfig;
-use crate::planning::Connectivity;
+use crate::mapping::config::MapConfig;
+use crate::planning::astar::Connectivity;
+use crate::support::error::Result;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -20,7 +20,6 @@ use std::path::{Path, PathBuf};
 pub struct RegimesConfig {
     pub arena: String,
     pub model: Option<PathBuf>,
-    pub dataset: Option<PathBuf>,
     /// The rules compared; the first is the baseline.
     pub rules: Vec<Rule>,
     /// The run axes (`calibrate_every`, `iterations`, `slip_scale`) and the base cost λ.
@@ -39,7 +38,6 @@ impl Default for RegimesConfig {
         RegimesConfig {
             arena: t2.arena,
             model: None,
-            dataset: None,
             rules: crate::fusion::pinfo::DEFAULT_RULES.to_vec(),
             axes: Axes {
                 calibrate_every: vec![50, 250, 0],
@@ -56,15 +54,9 @@ impl Default for RegimesConfig {
 }
 
 impl RegimesConfig {
-    pub fn load(path: &Path) -> Result<RegimesConfig> {
-        let cfg: RegimesConfig = crate::io::read_config(path, &RegimesConfig::default(), &[])?;
-        cfg.validate().map_err(|e| e.in_file(path))?;
-        Ok(cfg)
-    }
-
     /// The regimes as a sweep.
-    pub fn plan(&self) -> super::sweep::Plan {
-        super::sweep::Plan {
+    pub fn settings(&self) -> Settings {
+        Settings {
             arena: self.arena.clone(),
             map: self.map.clone(),
             rules: self.rules.clone(),
@@ -72,15 +64,8 @@ impl RegimesConfig {
             pairs: self.pairs.clone(),
             connectivity: self.connectivity,
             mu_floor: self.mu_floor,
+            keep: Keep::None,
         }
-    }
-
-    pub fn validate(&self) -> Result<()> {
-        super::check_unique("rules", &self.rules, Rule::name)?;
-        self.axes.validate()?;
-        super::check_mu_floor(self.mu_floor)?;
-        self.map.validate()?;
-        self.pairs.validate()
     }
 }
 
@@ -96,9 +81,30 @@ fn regime_name(r: &Regime) -> String {
     )
 }
 
+/// `regimes.csv` (every row, with its unit, regime and λ) and `regimes.md` in `dir`.
+pub fn write_tables(
+    config: &RegimesConfig,
+    seeds: &[u64],
+    rows: &[UnitRow],
+    dir: &Path,
+) -> Result<()> {
+    let csv = dir.join("regimes.csv");
+    crate::support::io::write_atomic(&csv, &unit_csv(&csv, rows)?)?;
+    crate::support::io::write_string(&dir.join("regimes.md"), &markdown(config, seeds, rows))
+}
+
+/// The differences `regimes.md` reports, with their decimals.
+const DELTAS: [(Metric, usize); 5] = [
+    (Metric::SumLen, 2),
+    (Metric::SumAlphaD, 1),
+    (Metric::Fitness, 4),
+    (Metric::AugmentedOccupancy, 0),
+    (Metric::FitnessObserved, 4),
+];
+
 /// `regimes.md`: for every regime and λ, coverage and conflict share, and
 /// the paired differences against the baseline (`*`: CI excludes 0).
-pub fn markdown(config: &RegimesConfig, seeds: &[u64], rows: &[SweepRow]) -> String {
+fn markdown(config: &RegimesConfig, seeds: &[u64], rows: &[UnitRow]) -> String {
     let base = config.rules[0].name();
     let mut s = format!(
         "# Regimes: where the rule matters\n\n\
@@ -112,49 +118,48 @@ pub fn markdown(config: &RegimesConfig, seeds: &[u64], rows: &[SweepRow]) -> Str
         config.mu_floor,
         e = crate::fusion::READING_EPSILON,
     );
-    let headers = [
+    let mut headers = vec![
         "regime",
         "λ",
-        "coverage",
-        "conflict share",
+        Metric::Coverage.column().header,
+        Metric::ConflictShare.column().header,
         "method",
-        "Δ Σ Len (m)",
-        "Δ Σ α_d",
-        "Δ fitness",
-        "Δ a_O",
-        "Δ fitness (observed)",
     ];
+    let delta_headers: Vec<String> = DELTAS
+        .iter()
+        .map(|(m, _)| format!("Δ {}", m.column().header))
+        .collect();
+    headers.extend(delta_headers.iter().map(String::as_str));
     let mut table = Vec::new();
     let mut regimes: Vec<(Regime, f64)> = Vec::new();
     for r in rows {
-        let key = (r.regime(), r.base_cost);
+        let key = (r.regime, r.base_cost);
         if !regimes.contains(&key) {
             regimes.push(key);
         }
     }
     for (regime, lambda) in &regimes {
-        let at: Vec<SweepRow> = rows
+        let at: Vec<ResultRow> = rows
             .iter()
-            .filter(|r| r.regime() == *regime && r.base_cost == *lambda)
-            .cloned()
+            .filter(|r| r.regime == *regime && r.base_cost == *lambda)
+            .map(|r| r.row.clone())
             .collect();
-        let cov = format_ci(&values(&at, &base, |r| r.coverage), 3);
-        let conf = format_ci(&values(&at, &base, |r| r.conflict_share), 3);
+        let cov = format_ci(&values_of(&at, &base, Metric::Coverage), 3);
+        let conf = format_ci(&values_of(&at, &base, Metric::ConflictShare), 3);
         for m in methods(&at).into_iter().filter(|m| *m != base) {
-            let d =
-                |f: super::frontier::Metric, digits| marked_ci(&paired(&at, m, &base, f), digits);
-            table.push(vec![
+            let mut line = vec![
                 regime_name(regime),
                 format!("{lambda}"),
                 cov.clone(),
                 conf.clone(),
                 format!("{m} − {base}"),
-                d(|r| r.sum_len_m, 2),
-                d(|r| r.sum_alpha_d, 1),
-                d(|r| r.fitness, 4),
-                d(|r| r.augmented_occupancy, 0),
-                d(|r| r.fitness_observed, 4),
-            ]);
+            ];
+            line.extend(
+                DELTAS
+                    .iter()
+                    .map(|&(metric, d)| marked_ci(&paired(&at, m, &base, metric), d)),
+            );
+            table.push(line);
         }
     }
     s.push_str(&markdown_table(&headers, &table));

@@ -1,11 +1,10 @@
-//! One renderer for the experiments' results: the CSV of result rows, and
-//! the markdown pieces both tables are made of (mean ± 95 % CI summaries,
-//! paired differences, orderings, agreement with the paper's ordering).
-//! The paper's reference numbers are data ([`PAPER_TABLE1`], [`PAPER_TABLE2`]).
+//! One renderer for the experiments' markdown: mean ± 95 % CI summaries,
+//! paired differences, orderings and agreement with the paper's ordering,
+//! all over [`ResultRow`]s and the one metric list ([`super::row`]). The
+//! paper's reference numbers are data ([`PAPER_TABLE1`], [`PAPER_TABLE2`]).
 
-use super::ResultRow;
-use crate::error::{Error, Result};
-use std::path::Path;
+use super::row::{Metric, ResultRow, DIAGNOSTICS, PAPER_METRICS};
+use crate::evaluation::stats::{excludes_zero, mean_ci95};
 
 /// One method's row of a table of the paper (EQUATIONS.md §5).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -14,22 +13,8 @@ pub struct PaperRow {
     pub method: &'static str,
     /// The paper's name of the method.
     pub title: &'static str,
-    pub sum_len_m: Option<f64>,
-    pub sum_alpha_d: Option<f64>,
-    pub fitness: f64,
-    pub augmented_occupancy: f64,
-}
-
-impl PaperRow {
-    /// The four reported quantities, in [`COLUMNS`] order.
-    pub fn values(&self) -> [Option<f64>; 4] {
-        [
-            self.sum_len_m,
-            self.sum_alpha_d,
-            Some(self.fitness),
-            Some(self.augmented_occupancy),
-        ]
-    }
+    /// Σ Len, Σ α_d, fitness, a_O ([`PAPER_METRICS`] order).
+    pub values: [Option<f64>; 4],
 }
 
 const fn paper(
@@ -43,10 +28,7 @@ const fn paper(
     PaperRow {
         method,
         title,
-        sum_len_m: len,
-        sum_alpha_d: alpha,
-        fitness,
-        augmented_occupancy: a_o,
+        values: [len, alpha, Some(fitness), Some(a_o)],
     }
 }
 
@@ -90,133 +72,15 @@ pub const PAPER_TABLE2: [PaperRow; 4] = [
     paper("j6", "J6", Some(23.5), Some(135.0), 0.6133, 14646.0),
 ];
 
-/// A reported quantity of a result row.
-pub struct Column {
-    /// Markdown header.
-    pub header: &'static str,
-    pub value: fn(&ResultRow) -> Option<f64>,
-}
+/// The columns of a markdown table: metrics and their decimals.
+pub type View = [(Metric, usize)];
 
-/// Σ Len, Σ α_d (eq. 36), fitness (eq. 34), a_O (eq. 35).
-pub const COLUMNS: [Column; 4] = [
-    Column {
-        header: "Σ Len (m)",
-        value: |r| r.sum_len_m,
-    },
-    Column {
-        header: "Σ α_d",
-        value: |r| r.sum_alpha_d,
-    },
-    Column {
-        header: "fitness",
-        value: |r| Some(r.fitness),
-    },
-    Column {
-        header: "a_O",
-        value: |r| Some(r.augmented_occupancy),
-    },
-];
-
-/// The diagnostics of a result row ([`crate::diagnostics`]), in CSV order.
-pub const DIAGNOSTICS: [Column; 7] = [
-    Column {
-        header: "coverage",
-        value: |r| Some(r.coverage),
-    },
-    Column {
-        header: "updates (median)",
-        value: |r| Some(r.updates_median),
-    },
-    Column {
-        header: "conflict share",
-        value: |r| Some(r.conflict_share),
-    },
-    Column {
-        header: "fitness (observed)",
-        value: |r| Some(r.fitness_observed),
-    },
-    Column {
-        header: "cross-entropy",
-        value: |r| Some(r.cross_entropy),
-    },
-    Column {
-        header: "routes through obstacles",
-        value: |r| r.routes_through_obstacles.map(|n| n as f64),
-    },
-    Column {
-        header: "route unobserved share",
-        value: |r| r.route_unobserved_share,
-    },
-];
-
-/// The diagnostics table of a results markdown: one row per method, mean ±
-/// 95 % CI of every [`DIAGNOSTICS`] column.
-pub fn diagnostics_table(rows: &[ResultRow]) -> String {
-    let mut headers = vec!["method"];
-    headers.extend(DIAGNOSTICS.iter().map(|c| c.header));
-    let body: Vec<Vec<String>> = methods(rows)
+/// The paper's four numbers at their default decimals.
+pub fn paper_view() -> Vec<(Metric, usize)> {
+    PAPER_METRICS
         .iter()
-        .map(|m| {
-            let mut row = vec![m.to_string()];
-            for (c, d) in DIAGNOSTICS.iter().zip([3, 1, 3, 4, 4, 1, 3]) {
-                row.push(format_ci(&values_of(rows, m, c), d));
-            }
-            row
-        })
-        .collect();
-    markdown_table(&headers, &body)
-}
-
-/// Rows as CSV bytes (header, then one line per row): result rows, sweep
-/// rows, frontier rows.
-pub fn rows_csv<T: serde::Serialize>(path: &Path, rows: &[T]) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r)
-            .map_err(|e| Error::format(path, e.to_string()))?;
-    }
-    w.into_inner()
-        .map_err(|e| Error::format(path, e.to_string()))
-}
-
-/// Reads rows written by [`rows_csv`] back (result rows for
-/// reproducibility checks and re-summaries, sweep rows of a shard).
-pub fn read_rows<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
-    let text = crate::io::read_string(path)?;
-    let mut r = csv::Reader::from_reader(text.as_bytes());
-    r.deserialize()
-        .enumerate()
-        .map(|(i, row)| row.map_err(|e| Error::format(path, format!("line {}: {e}", i + 2))))
+        .map(|&m| (m, m.column().digits))
         .collect()
-}
-
-/// Two-sided 97.5 % quantile of Student's t with `df` degrees of freedom.
-fn t975(df: usize) -> f64 {
-    const T: [f64; 30] = [
-        12.706, 4.303, 3.182, 2.776, 2.571, 2.447, 2.365, 2.306, 2.262, 2.228, 2.201, 2.179, 2.160,
-        2.145, 2.131, 2.120, 2.110, 2.101, 2.093, 2.086, 2.080, 2.074, 2.069, 2.064, 2.060, 2.056,
-        2.052, 2.048, 2.045, 2.042,
-    ];
-    if df == 0 {
-        f64::NAN
-    } else {
-        T.get(df - 1).copied().unwrap_or(1.96)
-    }
-}
-
-/// Mean and half-width of the 95 % confidence interval (Student's t); the
-/// half-width is NaN for a single value.
-pub fn mean_ci95(values: &[f64]) -> (f64, f64) {
-    let n = values.len();
-    if n == 0 {
-        return (f64::NAN, f64::NAN);
-    }
-    let mean = values.iter().sum::<f64>() / n as f64;
-    if n == 1 {
-        return (mean, f64::NAN);
-    }
-    let var = values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
-    (mean, t975(n - 1) * (var / n as f64).sqrt())
 }
 
 /// "mean ± ci" with `digits` decimals (just the mean for one value, "–" for none).
@@ -229,6 +93,12 @@ pub fn format_ci(values: &[f64], digits: usize) -> String {
     } else {
         format!("{m:.digits$} ± {h:.digits$}")
     }
+}
+
+/// "mean ± ci", with `*` when the 95 % CI excludes 0.
+pub fn marked_ci(d: &[f64], digits: usize) -> String {
+    let star = if excludes_zero(d) { " *" } else { "" };
+    format!("{}{star}", format_ci(d, digits))
 }
 
 /// A value with `digits` decimals, "–" for none.
@@ -249,6 +119,13 @@ pub fn markdown_table(headers: &[&str], rows: &[Vec<String>]) -> String {
     s
 }
 
+/// The headers of `view`, after the leading ones.
+pub fn headers<'a>(lead: &[&'a str], view: &View) -> Vec<&'a str> {
+    let mut h = lead.to_vec();
+    h.extend(view.iter().map(|(m, _)| m.column().header));
+    h
+}
+
 /// The methods of `rows`, in first-seen order.
 pub fn methods(rows: &[ResultRow]) -> Vec<&str> {
     let mut out: Vec<&str> = Vec::new();
@@ -260,36 +137,37 @@ pub fn methods(rows: &[ResultRow]) -> Vec<&str> {
     out
 }
 
-/// The values of `column` for `method`, one per seed that has one.
-pub fn values_of(rows: &[ResultRow], method: &str, column: &Column) -> Vec<f64> {
+/// The values of `metric` for `method`, one per row that has one.
+pub fn values_of(rows: &[ResultRow], method: &str, metric: Metric) -> Vec<f64> {
     rows.iter()
         .filter(|r| r.method == method)
-        .filter_map(column.value)
+        .filter_map(|r| r.get(metric))
         .collect()
 }
 
-/// Per-seed differences (method − baseline) of `column`.
-fn paired_diffs(rows: &[ResultRow], method: &str, baseline: &str, column: &Column) -> Vec<f64> {
+/// Per-seed differences (method − baseline) of `metric`: the rows must be
+/// of one regime and λ, so a seed names one robot run.
+pub fn paired(rows: &[ResultRow], method: &str, baseline: &str, metric: Metric) -> Vec<f64> {
     rows.iter()
         .filter(|r| r.method == method)
         .filter_map(|r| {
             let b = rows
                 .iter()
                 .find(|x| x.method == baseline && x.seed == r.seed)?;
-            Some((column.value)(r)? - (column.value)(b)?)
+            Some(r.get(metric)? - b.get(metric)?)
         })
         .collect()
 }
 
 /// The mean-over-seeds summary: one row per method (first-seen order), the
-/// method's name then mean ± 95 % CI of each column with `digits[k]` decimals.
-pub fn summary_rows(rows: &[ResultRow], digits: [usize; 4]) -> Vec<Vec<String>> {
+/// method's name then mean ± 95 % CI of each column of `view`.
+pub fn summary_rows(rows: &[ResultRow], view: &View) -> Vec<Vec<String>> {
     methods(rows)
         .iter()
         .map(|m| {
             let mut row = vec![m.to_string()];
-            for (c, d) in COLUMNS.iter().zip(digits) {
-                row.push(format_ci(&values_of(rows, m, c), d));
+            for &(metric, d) in view {
+                row.push(format_ci(&values_of(rows, m, metric), d));
             }
             row
         })
@@ -300,30 +178,42 @@ pub fn summary_rows(rows: &[ResultRow], digits: [usize; 4]) -> Vec<Vec<String>> 
 /// per-seed difference (method − baseline) of each column, as mean ± 95 %
 /// CI. All methods of a seed share one robot run, so these intervals show
 /// what the fusion rule alone changes, without the spread between runs.
-pub fn paired_rows(rows: &[ResultRow], baseline: &str, digits: [usize; 4]) -> Vec<Vec<String>> {
+pub fn paired_rows(rows: &[ResultRow], baseline: &str, view: &View) -> Vec<Vec<String>> {
     methods(rows)
         .into_iter()
         .filter(|m| *m != baseline)
         .map(|m| {
             let mut row = vec![format!("{m} − {baseline}")];
-            for (c, d) in COLUMNS.iter().zip(digits) {
-                row.push(format_ci(&paired_diffs(rows, m, baseline, c), d));
+            for &(metric, d) in view {
+                row.push(format_ci(&paired(rows, m, baseline, metric), d));
             }
             row
         })
         .collect()
 }
 
-/// Which methods differ from `baseline` in `column` beyond chance: the 95 %
+/// The diagnostics table of a results markdown: one row per method, mean ±
+/// 95 % CI of every diagnostic.
+pub fn diagnostics_table(rows: &[ResultRow]) -> String {
+    let view: Vec<(Metric, usize)> = DIAGNOSTICS
+        .iter()
+        .map(|&m| (m, m.column().digits))
+        .collect();
+    markdown_table(&headers(&["method"], &view), &summary_rows(rows, &view))
+}
+
+/// Which methods differ from `baseline` in `metric` beyond chance: the 95 %
 /// CI of their paired per-seed difference excludes 0 (needs ≥ 2 seeds).
-pub fn significant_vs(rows: &[ResultRow], baseline: &str, column: &Column) -> String {
+pub fn significant_vs(rows: &[ResultRow], baseline: &str, metric: Metric) -> String {
     let found: Vec<String> = methods(rows)
         .into_iter()
         .filter(|m| *m != baseline)
         .filter_map(|m| {
-            let (mean, half) = mean_ci95(&paired_diffs(rows, m, baseline, column));
-            (half.is_finite() && mean.abs() > half)
-                .then(|| format!("{m} {}", if mean > 0.0 { "higher" } else { "lower" }))
+            let d = paired(rows, m, baseline, metric);
+            excludes_zero(&d).then(|| {
+                let mean = mean_ci95(&d).0;
+                format!("{m} {}", if mean > 0.0 { "higher" } else { "lower" })
+            })
         })
         .collect();
     if found.is_empty() {
@@ -336,22 +226,22 @@ pub fn significant_vs(rows: &[ResultRow], baseline: &str, column: &Column) -> St
     }
 }
 
-/// The mean of `column` per method (first-seen order; methods without values left out).
-pub fn means(rows: &[ResultRow], column: &Column) -> Vec<(String, f64)> {
+/// The mean of `metric` per method (first-seen order; methods without values left out).
+pub fn means(rows: &[ResultRow], metric: Metric) -> Vec<(String, f64)> {
     methods(rows)
         .into_iter()
         .filter_map(|m| {
-            let v = values_of(rows, m, column);
+            let v = values_of(rows, m, metric);
             (!v.is_empty()).then(|| (m.to_string(), mean_ci95(&v).0))
         })
         .collect()
 }
 
-/// The paper's values of column `k` (methods without a value left out).
+/// The paper's values of column `k` of [`PAPER_METRICS`] (methods without a value left out).
 pub fn paper_values(paper: &[PaperRow], k: usize) -> Vec<(String, f64)> {
     paper
         .iter()
-        .filter_map(|p| p.values()[k].map(|v| (p.method.to_string(), v)))
+        .filter_map(|p| p.values[k].map(|v| (p.method.to_string(), v)))
         .collect()
 }
 
@@ -401,58 +291,25 @@ pub fn clamp_text(clamp: Option<crate::fusion::Clamp>) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::experiment::row::Metrics;
 
-    fn row(method: &str, seed: u64, len: Option<f64>, fitness: f64) -> ResultRow {
+    fn row(method: &str, seed: u64, len: f64) -> ResultRow {
+        let mut metrics = Metrics::empty();
+        metrics.set(Metric::SumLen, Some(len));
+        metrics.set(Metric::Fitness, Some(0.5));
         ResultRow {
             method: method.into(),
             seed,
-            sum_len_m: len,
-            sum_alpha_d: len,
-            fitness,
-            augmented_occupancy: 10.0,
-            coverage: 0.5,
-            updates_median: 3.0,
-            conflict_share: 0.25,
-            fitness_observed: fitness,
-            cross_entropy: 0.3,
-            routes_through_obstacles: len.map(|_| 1),
-            route_unobserved_share: len.map(|_| 0.1),
+            metrics,
         }
     }
 
     #[test]
-    fn confidence_interval_by_hand() {
-        // values 1, 2, 3: mean 2, sd 1, n 3 → half-width t(2)·1/√3 = 4.303/1.732 = 2.484
-        let (m, h) = mean_ci95(&[1.0, 2.0, 3.0]);
-        assert!((m - 2.0).abs() < 1e-12 && (h - 4.303 / 3f64.sqrt()).abs() < 1e-9);
-        assert!(mean_ci95(&[5.0]).1.is_nan());
+    fn formats_by_hand() {
         assert_eq!(format_ci(&[5.0], 1), "5.0");
         assert_eq!(format_ci(&[], 1), "–");
-    }
-
-    #[test]
-    fn rows_round_trip_with_empty_route_columns() {
-        let dir = tempfile::tempdir().unwrap();
-        let rows = vec![
-            row("bayes", 1, Some(1.5), 0.8),
-            row("fuzzy-dombi", 1, None, 0.7),
-        ];
-        let p = dir.path().join("t.csv");
-        crate::io::write_atomic(&p, &rows_csv(&p, &rows).unwrap()).unwrap();
-        let text = std::fs::read_to_string(&p).unwrap();
-        assert!(
-            text.starts_with(
-                "method,seed,sum_len_m,sum_alpha_d,fitness,augmented_occupancy,coverage,\
-                 updates_median,conflict_share,fitness_observed,cross_entropy,\
-                 routes_through_obstacles,route_unobserved_share\n"
-            ),
-            "{text}"
-        );
-        assert!(
-            text.contains("fuzzy-dombi,1,,,0.7,10.0,0.5,3.0,0.25,0.7,0.3,,\n"),
-            "{text}"
-        );
-        assert_eq!(read_rows::<ResultRow>(&p).unwrap(), rows);
+        assert_eq!(format_value(None, 2), "–");
+        assert_eq!(marked_ci(&[1.0, 1.1, 0.9], 1), "1.0 ± 0.2 *");
     }
 
     #[test]
@@ -461,21 +318,19 @@ mod tests {
         let rows: Vec<ResultRow> = (1..=3)
             .flat_map(|s| {
                 let d = [1.0, 1.1, 0.9][s as usize - 1];
-                [
-                    row("a", s, Some(s as f64), 0.5),
-                    row("b", s, Some(s as f64 + d), 0.5),
-                ]
+                [row("a", s, s as f64), row("b", s, s as f64 + d)]
             })
             .collect();
-        let paired = paired_rows(&rows, "a", [2, 1, 4, 0]);
+        let paired = paired_rows(&rows, "a", &paper_view());
         assert_eq!(paired.len(), 1);
         assert!(paired[0][1].starts_with("1.00 ± "), "{:?}", paired[0]);
+        assert_eq!(paired[0][2], "–", "no α_d in these rows");
         assert_eq!(
-            significant_vs(&rows, "a", &COLUMNS[0]),
+            significant_vs(&rows, "a", Metric::SumLen),
             "paired against a, beyond noise: b higher"
         );
-        assert!(significant_vs(&rows, "a", &COLUMNS[2]).starts_with("no method differs"));
-        let m = means(&rows, &COLUMNS[0]);
+        assert!(significant_vs(&rows, "a", Metric::Fitness).starts_with("no method differs"));
+        let m = means(&rows, Metric::SumLen);
         assert_eq!(ordering(&m, true), "b > a");
         assert_eq!(ordering(&m, false), "a < b");
     }

@@ -1,6 +1,6 @@
 //! Table 1 of the paper (Sec. 3.3): the ultrasonic simulation.
 //!
-//! A Nomad-200-like robot ([`crate::sonar`]) fires its ring of 8 sonars at
+//! A Nomad-200-like robot ([`crate::robot::sonar`]) fires its ring of 8 sonars at
 //! `poses` random collision-free points of the 15 m × 20 m laboratory
 //! (4500 in the paper). Every reading goes through the sensor model of
 //! eqs. (20)–(25) and is fused into seven maps:
@@ -25,27 +25,35 @@
 //! (`TABLE1_PAIRS`) and are shared by every seed and method. Same seeds →
 //! byte-identical CSV.
 
+use super::check_unique;
+use super::pairs::PairsConfig;
 use super::report::{
-    concordance, diagnostics_table, format_ci, markdown_table, means, ordering, paper_values,
-    values_of, PaperRow, COLUMNS, PAPER_TABLE1,
+    concordance, diagnostics_table, format_ci, format_value, markdown_table, means, ordering,
+    paper_values, values_of, PaperRow, PAPER_TABLE1,
 };
-use super::{check_unique, plan_routes, route_totals, Pair, PairsConfig, ResultRow};
-use crate::arena::Arena;
-use crate::diagnostics::diagnose;
-use crate::error::{Error, Result};
+use super::row::{result_csv, Metrics, ResultRow, PAPER_METRICS};
+use crate::evaluation::diagnostics::diagnose;
+use crate::evaluation::distance::perimeter_distances;
+use crate::evaluation::metrics::{route_totals, score_map};
 use crate::fusion::dempster::DempsterGrid;
 use crate::fusion::evidence::Clamp;
 use crate::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
 use crate::fusion::CellCounters;
 use crate::fusion::{EvidenceGrid, Rule};
-use crate::grid::{Grid, GridSpec, ProbabilityGrid};
-use crate::khepera::Pose;
-use crate::metrics::perimeter_distances;
-use crate::metrics::score_map;
-use crate::planning::Connectivity;
-use crate::progress::Progress;
-use crate::rng::{rng_for, stream};
-use crate::sonar::{random_pose, CellEvidence, ModelConfig, SensorModel, SonarConfig, SonarRing};
+use crate::planning::astar::{Connectivity, PlanOptions};
+use crate::planning::routes::{plan_routes, Pair};
+use crate::plot::map::{cells_to_world, plot_map, Overlay};
+use crate::robot::khepera::Pose;
+use crate::robot::sonar::{
+    random_pose, CellEvidence, ModelConfig, SensorModel, SonarConfig, SonarRing,
+};
+use crate::support::error::{Error, Result};
+use crate::support::io;
+use crate::support::progress::Progress;
+use crate::support::rng::{rng_for, stream};
+use crate::world::arena::Arena;
+use crate::world::grid::{Grid, GridSpec, ProbabilityGrid};
+use crate::world::ideal::ideal_probabilities;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -186,12 +194,11 @@ impl Default for Table1Config {
 }
 
 impl Table1Config {
-    /// Reads a TOML config over the defaults; errors name the file, the
-    /// line and the field.
+    /// Reads a TOML config over the defaults and checks every field;
+    /// errors name the file, the line and the field.
     pub fn load(path: &Path) -> Result<Table1Config> {
         let renamed = [("resolution_m", "resolution")];
-        let config: Table1Config =
-            crate::io::read_config(path, &Table1Config::default(), &renamed)?;
+        let config: Table1Config = io::read_config(path, &Table1Config::default(), &renamed, &[])?;
         config.validate().map_err(|e| e.in_file(path))?;
         Ok(config)
     }
@@ -199,16 +206,16 @@ impl Table1Config {
     /// Checks the work of `seeds` seeds before any is done: every ray of
     /// every reading (`poses` × `sonar.sensors` × `sonar.rays_per_beam` per
     /// seed) updates at least one cell, so their number is within the
-    /// update limit ([`crate::limits`]).
+    /// update limit ([`crate::support::limits`]).
     pub fn check_work(&self, seeds: u64) -> Result<()> {
         let s = &self.sonar;
-        crate::limits::current().check(
-            crate::limits::Quantity::Updates,
+        crate::support::limits::current().check(
+            crate::support::limits::Quantity::Updates,
             &format!(
                 "{seeds} seed(s) × `poses` {} × `sonar.sensors` {} × `sonar.rays_per_beam` {}",
                 self.poses, s.sensors, s.rays_per_beam
             ),
-            crate::limits::Size::product(&[
+            crate::support::limits::Size::product(&[
                 seeds,
                 self.poses as u64,
                 s.sensors as u64,
@@ -220,12 +227,12 @@ impl Table1Config {
 
     /// Checks every setting; errors name the field (`sonar.max_range_m`, …).
     pub fn validate(&self) -> Result<()> {
-        crate::limits::check_resolution("resolution", self.resolution)?;
+        crate::support::limits::check_resolution("resolution", self.resolution)?;
         if self.poses == 0 {
             return Err(Error::field("poses", "must be at least 1"));
         }
         self.check_work(1)?;
-        crate::error::require_non_negative("pose_clearance_m", self.pose_clearance_m)?;
+        crate::support::error::require_non_negative("pose_clearance_m", self.pose_clearance_m)?;
         self.sonar.validate().map_err(|e| e.within("sonar"))?;
         self.model.validate().map_err(|e| e.within("model"))?;
         if !(self.fuzzy_max_k > 0.0 && self.fuzzy_max_k <= 1.0) {
@@ -412,20 +419,18 @@ pub fn run_table1(
         for (method, map) in maps {
             let scores = score_map(&map, &ideal)?;
             let routes = if method.planned() {
-                plan_routes(&map, &pairs, config.connectivity)?
+                plan_routes(&map, &pairs, &PlanOptions::connected(config.connectivity))?
             } else {
                 Vec::new()
             };
             let totals = method.planned().then(|| route_totals(&routes, &dist));
             let d = diagnose(&map, &ideal, &counters, &routes)?;
             crossings.push(method.planned().then_some(d.routes_through_obstacles));
-            rows.push(ResultRow::new(
-                method.name().to_string(),
+            rows.push(ResultRow {
+                method: method.name().to_string(),
                 seed,
-                totals,
-                &scores,
-                &d,
-            ));
+                metrics: Metrics::of_map(totals, &scores, &d),
+            });
             all_maps.push((method, seed, map.clone()));
             if k == 0 {
                 first_seed.push((method, map, routes));
@@ -442,9 +447,51 @@ pub fn run_table1(
         pairs,
         maps: all_maps,
         first_seed,
-        ideal: crate::arena::ideal_probabilities(&ideal),
+        ideal: ideal_probabilities(&ideal),
         markdown,
     })
+}
+
+impl Table1Report {
+    /// Writes the report into `dir`: `pairs.json`, every map as
+    /// `maps/<method>-seed<k>.{pgm,yaml,csv}`, `table1.csv`, `table1.md`
+    /// and, when `config.plots`, one PNG per map of the first seed (with
+    /// its routes, cf. Figs. 8–14) and the ideal map (cf. Fig. 7).
+    pub fn write(&self, config: &Table1Config, seeds: &[u64], dir: &Path) -> Result<()> {
+        io::write_json(&dir.join("pairs.json"), &self.pairs)?;
+        if config.plots {
+            let arena = Arena::load(&config.arena)?;
+            for (method, map, routes) in &self.first_seed {
+                let overlays: Vec<Overlay> = if routes.is_empty() {
+                    Vec::new()
+                } else {
+                    vec![Overlay {
+                        label: format!("{} A* routes", routes.len()),
+                        color: plotters::style::RGBColor(220, 30, 30),
+                        lines: cells_to_world(map, routes),
+                        endpoints: true,
+                    }]
+                };
+                let title = format!(
+                    "{} (cf. Fig. {}), seed {}",
+                    method.title(),
+                    method.figure(),
+                    seeds[0]
+                );
+                let file = dir.join(format!("fig{:02}-{}.png", method.figure(), method.name()));
+                plot_map(map, Some(&arena), &title, &overlays, &file)?;
+            }
+            let title = format!("Ideal map of {} (cf. Fig. 7)", arena.name);
+            plot_map(&self.ideal, Some(&arena), &title, &[], &dir.join("fig07-ideal.png"))?;
+        }
+        for (method, seed, map) in &self.maps {
+            let stem = format!("{}-seed{seed}", method.name());
+            crate::world::ros_map::save_map_files(map, &dir.join("maps"), &stem)?;
+        }
+        let csv = dir.join("table1.csv");
+        io::write_atomic(&csv, &result_csv(&csv, &self.rows)?)?;
+        io::write_string(&dir.join("table1.md"), &self.markdown)
+    }
 }
 
 /// Decimals of Σ Len, Σ α_d, fitness and a_O in `table1.md`.
@@ -464,11 +511,11 @@ fn render_markdown(
         .methods
         .iter()
         .map(|&m| {
-            let paper = m.paper().values();
+            let paper = m.paper().values;
             let mut row = vec![format!("{} (`{}`)", m.title(), m.name())];
-            for (k, column) in COLUMNS.iter().enumerate() {
-                row.push(format_ci(&values_of(rows, m.name(), column), DIGITS[k]));
-                row.push(crate::experiment::report::format_value(paper[k], DIGITS[k]));
+            for (k, &metric) in PAPER_METRICS.iter().enumerate() {
+                row.push(format_ci(&values_of(rows, m.name(), metric), DIGITS[k]));
+                row.push(format_value(paper[k], DIGITS[k]));
             }
             row
         })
@@ -553,7 +600,7 @@ fn render_markdown(
     ];
     let paper: Vec<PaperRow> = config.methods.iter().map(|m| *m.paper()).collect();
     for (k, (name, descending, what)) in notes.iter().enumerate() {
-        let ours = means(rows, &COLUMNS[k]);
+        let ours = means(rows, PAPER_METRICS[k]);
         let theirs = paper_values(&paper, k);
         let (agree, total) = concordance(&ours, &theirs);
         md.push_str(&format!(

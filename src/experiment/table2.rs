@@ -2,21 +2,22 @@
 //! sensor model; the maps of each fusion rule are compared by fitness
 //! (eq. 34), augmented occupancy (eq. 35) and 30 A* routes (Σ Len, Σ α_d,
 //! eq. 36). For each seed the robot's run — and so every reading and local
-//! map — is the same for all rules: only the fusion differs.
+//! map — is the same for all rules: only the fusion differs. One sweep
+//! ([`super::engine`]) with a single regime and one λ.
 
+use super::engine::{Axes, Keep, Plan, Settings};
+use super::pairs::PairsConfig;
 use super::report::{
-    diagnostics_table, markdown_table, means, ordering, paired_rows, significant_vs, summary_rows,
-    COLUMNS, PAPER_TABLE2,
+    diagnostics_table, markdown_table, means, ordering, paired_rows, paper_view, significant_vs,
+    summary_rows, PAPER_TABLE2,
 };
-use super::sweep::{execute, Axes, Keep, Plan, Shard, SweepOutput, SweepRow};
-use super::{check_unique, Pair, PairsConfig, ResultRow};
-use crate::arena::Arena;
-use crate::error::Result;
+use super::row::{result_csv, Metric, ResultRow, PAPER_METRICS};
+use crate::evaluation::metrics::{score_map, MapScores};
 use crate::fusion::Rule;
-use crate::mapping::{InverseModel, MapConfig, PoseSource};
-use crate::metrics::{score_map, MapScores};
-use crate::planning::Connectivity;
-use crate::progress::Progress;
+use crate::mapping::config::{MapConfig, PoseSource};
+use crate::planning::astar::Connectivity;
+use crate::support::error::Result;
+use crate::world::grid::Grid;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -28,8 +29,6 @@ pub struct Table2Config {
     pub arena: String,
     /// Model folder; `None`: the built-in default model (trained if missing).
     pub model: Option<PathBuf>,
-    /// Dataset the default model is trained on; `None`: the built-in default.
-    pub dataset: Option<PathBuf>,
     /// Fusion rules to compare; the first is the baseline of the paired differences.
     pub rules: Vec<Rule>,
     /// A* neighbourhood.
@@ -49,7 +48,6 @@ impl Default for Table2Config {
         Table2Config {
             arena: "khepera-maze".into(),
             model: None,
-            dataset: None,
             rules: crate::fusion::pinfo::DEFAULT_RULES.to_vec(),
             connectivity: Connectivity::Eight,
             base_cost: 0.0,
@@ -68,90 +66,53 @@ impl Default for Table2Config {
 }
 
 impl Table2Config {
-    /// Reads a config file over the defaults and checks every field; errors
-    /// name the file, the line and the key.
-    pub fn load(path: &Path) -> Result<Table2Config> {
-        let cfg: Table2Config = crate::io::read_config(path, &Table2Config::default(), &[])?;
-        cfg.validate().map_err(|e| e.in_file(path))?;
-        Ok(cfg)
-    }
-
-    /// Checks every setting; errors name the field.
-    pub fn validate(&self) -> Result<()> {
-        check_unique("rules", &self.rules, Rule::name)?;
-        self.plan().axes.validate()?;
-        super::check_mu_floor(self.mu_floor)?;
-        self.map.validate()?;
-        self.pairs.validate()
-    }
-
-    /// The experiment as a sweep: one regime, one λ.
-    pub fn plan(&self) -> Plan {
-        Plan {
+    /// The experiment as a sweep: one regime, one λ, every map kept.
+    pub fn settings(&self) -> Settings {
+        Settings {
             arena: self.arena.clone(),
             map: self.map.clone(),
             rules: self.rules.clone(),
-            axes: Axes::single(&self.map, self.base_cost),
+            axes: Axes::single(&self.map, vec![self.base_cost]),
             pairs: self.pairs.clone(),
             connectivity: self.connectivity,
             mu_floor: self.mu_floor,
+            keep: Keep::All,
         }
     }
 }
 
-/// What [`report`] produced.
-#[derive(Clone, Debug)]
-pub struct Table2Report {
-    /// One row per seed and rule (seed-major), as in `table2.csv`.
-    pub rows: Vec<ResultRow>,
-    /// The uninformed map's (all 1/2) scores.
-    pub uninformed: MapScores,
-    /// The text of `table2.md`.
-    pub markdown: String,
-}
-
-/// Runs the experiment (the units of `shard`, all if `None`) for `seeds`
-/// with `model`, keeping every map (for `maps/<method>-seed<k>.csv`).
-pub fn run<M: InverseModel + Sync>(
+/// The tables of a whole run (or of merged shards): `table2.csv`,
+/// `comparison.png` and `table2.md` in `dir`.
+pub fn write_tables(
     config: &Table2Config,
-    model: &M,
+    plan: &Plan,
     seeds: &[u64],
-    shard: Option<Shard>,
-    threads: Option<usize>,
-    progress: &(dyn Progress + Sync),
-) -> Result<(SweepOutput, Vec<Pair>)> {
-    config.validate()?;
-    execute(
-        &config.plan(),
-        model,
-        seeds,
-        shard,
-        threads,
-        Keep::All,
-        progress,
-    )
-}
-
-/// The tables of the sweep rows of a whole run (or of merged shards).
-pub fn report(config: &Table2Config, seeds: &[u64], rows: &[SweepRow]) -> Result<Table2Report> {
-    let arena = Arena::load(&config.arena)?;
-    let spec = config.map.grid_spec(&arena)?;
-    let uninformed = score_map(
-        &crate::grid::Grid::filled(spec, 0.5),
-        &arena.ideal_map(spec),
+    rows: &[ResultRow],
+    dir: &Path,
+) -> Result<()> {
+    let uninformed = score_map(&Grid::filled(plan.spec(), 0.5), plan.ideal())?;
+    let csv = dir.join("table2.csv");
+    crate::support::io::write_atomic(&csv, &result_csv(&csv, rows)?)?;
+    let points: Vec<(&str, f64, f64)> = rows
+        .iter()
+        .filter_map(|r| {
+            Some((
+                r.method.as_str(),
+                r.get(Metric::SumLen)?,
+                r.get(Metric::SumAlphaD)?,
+            ))
+        })
+        .collect();
+    crate::plot::experiment::plot_length_vs_safety(
+        &points,
+        "Table 2: route length vs safety (one point per seed)",
+        &dir.join("comparison.png"),
     )?;
-    let rows: Vec<ResultRow> = rows.iter().map(SweepRow::result_row).collect();
-    let markdown = markdown(config, seeds, &rows, config.pairs.count, &uninformed);
-    Ok(Table2Report {
-        rows,
-        uninformed,
-        markdown,
-    })
+    let md = markdown(config, seeds, rows, plan.pairs().len(), &uninformed);
+    crate::support::io::write_string(&dir.join("table2.md"), &md)
 }
 
-/// Decimals of Σ Len, Σ α_d, fitness and a_O in `table2.md`.
-const DIGITS: [usize; 4] = [2, 1, 4, 0];
-
+/// The text of `table2.md`.
 fn markdown(
     config: &Table2Config,
     seeds: &[u64],
@@ -159,8 +120,9 @@ fn markdown(
     n_pairs: usize,
     uninformed: &MapScores,
 ) -> String {
+    let view = paper_view();
     let headers = ["method", "Σ Len (m)", "Σ α_d", "fitness", "a_O"];
-    let mut ours = summary_rows(rows, DIGITS);
+    let mut ours = summary_rows(rows, &view);
     ours.push(vec![
         "uninformed (all 1/2)".into(),
         "–".into(),
@@ -172,12 +134,13 @@ fn markdown(
     let paper: Vec<Vec<String>> = PAPER_TABLE2
         .iter()
         .map(|p| {
+            let [len, alpha, fitness, a_o] = p.values.map(|v| v.unwrap_or(f64::NAN));
             vec![
                 p.title.into(),
-                format!("{:.1} m", p.sum_len_m.unwrap_or(f64::NAN)),
-                format!("{:.0}", p.sum_alpha_d.unwrap_or(f64::NAN)),
-                format!("{:.4}", p.fitness),
-                format!("{:.0}", p.augmented_occupancy),
+                format!("{len:.1} m"),
+                format!("{alpha:.0}"),
+                format!("{fitness:.4}"),
+                format!("{a_o:.0}"),
             ]
         })
         .collect();
@@ -188,11 +151,11 @@ fn markdown(
         "a_O (eq. 35, Σ P over free cells; lower = cleaner free space): {}, most phantom occupancy first; {}.",
     ];
     let mut orderings = String::new();
-    for (note, column) in notes.iter().zip(&COLUMNS) {
+    for (note, &metric) in notes.iter().zip(&PAPER_METRICS) {
         let line = note
             .replace("{u}", &format!("{:.4}", uninformed.fitness))
-            .replacen("{}", &ordering(&means(rows, column), true), 1)
-            .replacen("{}", &significant_vs(rows, base, column), 1);
+            .replacen("{}", &ordering(&means(rows, metric), true), 1)
+            .replacen("{}", &significant_vs(rows, base, metric), 1);
         orderings.push_str(&format!("- {line}\n"));
     }
     format!(
@@ -221,7 +184,7 @@ fn markdown(
         seeds,
         super::report::clamp_text(config.map.clamp),
         markdown_table(&headers, &ours),
-        markdown_table(&headers, &paired_rows(rows, base, DIGITS)),
+        markdown_table(&headers, &paired_rows(rows, base, &view)),
         diagnostics_table(rows),
         markdown_table(&headers, &paper),
         e = crate::fusion::READING_EPSILON,

@@ -12,7 +12,7 @@ use super::pinfo::{FusionError, Rule};
 /// measure bounds per rule, so every rule saturates at the same P. In
 /// configs it is the pair `[lo, hi]`.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(try_from = "crate::io::Exact<2>", into = "[f64; 2]")]
+#[serde(try_from = "crate::support::io::Exact<2>", into = "[f64; 2]")]
 pub struct Clamp {
     pub lo: f64,
     pub hi: f64,
@@ -50,9 +50,9 @@ impl TryFrom<[f64; 2]> for Clamp {
 }
 
 /// From a config's `[lo, hi]`: exactly two numbers.
-impl TryFrom<crate::io::Exact<2>> for Clamp {
+impl TryFrom<crate::support::io::Exact<2>> for Clamp {
     type Error = FusionError;
-    fn try_from(pair: crate::io::Exact<2>) -> Result<Clamp, FusionError> {
+    fn try_from(pair: crate::support::io::Exact<2>) -> Result<Clamp, FusionError> {
         Clamp::try_from(pair.0)
     }
 }

@@ -9,6 +9,9 @@
 //!   per-cell counters the diagnostics need.
 //! - [`fuzzy`]: fuzzy O/E sets with the MAX or Dombi union, mixed by eq. (33).
 //! - [`dempster`]: Dempster–Shafer masses on {occ, emp, Θ}, mixed by eq. (33).
+//!
+//! Files in dependency order: [`pinfo`] → [`bound`] → [`evidence`] →
+//! [`online`] → [`fuzzy`] → [`dempster`].
 
 pub mod bound;
 pub mod dempster;

@@ -117,9 +117,9 @@ impl std::str::FromStr for Rule {
     }
 }
 
-impl From<FusionError> for crate::error::Error {
+impl From<FusionError> for crate::support::error::Error {
     fn from(e: FusionError) -> Self {
-        crate::error::Error::invalid(e.to_string())
+        crate::support::error::Error::invalid(e.to_string())
     }
 }
 

@@ -24,7 +24,7 @@
 //! probability (NaN, ±∞, outside [0, 1]) are left out and counted in
 //! `invalid_cells`.
 
-use crate::geometry::Vec2;
+use crate::world::geometry::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Bound on p in the cross-entropy.

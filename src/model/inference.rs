@@ -1,16 +1,16 @@
 //! A trained inverse sensor model, loaded from its folder: the local map of
 //! one IR reading in one batched call (the mapping loop's per-iteration
-//! call, paper Sec. 4), computed by the fast path ([`super::fast`]); the
+//! call, paper Sec. 4), computed by the fast path ([`super::plain`]); the
 //! burn network stays available as the reference.
 
-use super::fast::{FastModel, FastNet};
-use super::local::{LocalMapSpec, N_INPUTS};
+use super::plain::{PlainModel, PlainNet};
+use super::features::{LocalMapSpec, N_INPUTS};
 use super::network::{inference_device, InverseSensorNet};
 use super::{ModelMetadata, METADATA_FILE, METADATA_VERSION};
-use crate::error::{Error, Result};
-use crate::geometry::Vec2;
-use crate::io;
-use crate::khepera::{IrReading, IR_MAX, N_SENSORS};
+use crate::support::error::{Error, Result};
+use crate::world::geometry::Vec2;
+use crate::support::io;
+use crate::robot::khepera::{IrReading, IR_MAX, N_SENSORS};
 use burn::module::Module;
 use burn::store::ModuleRecord;
 use burn::tensor::Bytes;
@@ -22,7 +22,7 @@ use std::path::Path;
 #[derive(Debug)]
 pub struct InverseSensorModel {
     net: InverseSensorNet,
-    fast: FastModel,
+    fast: PlainModel,
     metadata: ModelMetadata,
     model_hash: String,
 }
@@ -35,8 +35,7 @@ impl InverseSensorModel {
     pub fn load(dir: &Path) -> Result<Self> {
         if !dir.is_dir() {
             return Err(Error::invalid(format!(
-                "{}: no such model folder (train one with `irmodel train --out {}`)",
-                dir.display(),
+                "{}: no such model folder (`irmodel train` makes one)",
                 dir.display()
             )));
         }
@@ -79,7 +78,7 @@ impl InverseSensorModel {
             ));
         }
         if metadata.layout_sha256
-            != super::layout_sha256(&model_hash, &metadata.layout, &metadata.hidden_layers)
+            != super::metadata::layout_sha256(&model_hash, &metadata.layout, &metadata.hidden_layers)
         {
             return Err(Error::format(
                 &meta_path,
@@ -110,8 +109,8 @@ impl InverseSensorModel {
     /// Wraps a freshly trained network (no folder needed).
     pub fn from_trained(net: InverseSensorNet, metadata: ModelMetadata) -> Self {
         let net = net.to_device(&inference_device());
-        let fast = FastModel {
-            net: FastNet::from_net(&net),
+        let fast = PlainModel {
+            net: PlainNet::from_net(&net),
             spec: metadata.layout.spec(),
             scaling: metadata.layout.scaling,
         };
@@ -139,7 +138,7 @@ impl InverseSensorModel {
     }
 
     /// The fast path (weights, local map and input scaling).
-    pub fn fast(&self) -> &FastModel {
+    pub fn fast(&self) -> &PlainModel {
         &self.fast
     }
 

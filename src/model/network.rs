@@ -1,11 +1,11 @@
 //! The multilayer perceptron of the paper's Sec. 4: the 12 inputs of
-//! [`super::local::features`], sigmoid hidden units (the paper: one layer
+//! [`super::features::features`], sigmoid hidden units (the paper: one layer
 //! of 10), one sigmoid output read as P(cell occupied). The reference
 //! learner ([`super::reference`]) uses the same module with more layers.
 
 #![allow(deprecated)] // burn 0.22 deprecates the NdArray device, the backend this crate enables.
 
-use super::local::N_INPUTS;
+use super::features::N_INPUTS;
 use burn::module::{ModuleMapper, Param, ParamId};
 use burn::nn::{Initializer, Linear, LinearConfig, Sigmoid};
 use burn::prelude::*;
@@ -169,7 +169,7 @@ pub fn training_device() -> Device {
 
 /// Runs the network on `rows` (each [`N_INPUTS`] long, row-major) in one
 /// batched burn forward pass and returns one probability per row. The
-/// reference the fast path ([`super::fast`]) is tested against.
+/// reference the fast path ([`super::plain`]) is tested against.
 pub fn predict_rows(net: &InverseSensorNet, rows: Vec<f32>, device: &Device) -> Vec<f32> {
     let n = rows.len() / N_INPUTS;
     if n == 0 {

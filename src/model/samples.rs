@@ -7,15 +7,15 @@
 //! points), and the block MSE of the paper's stopping criterion.
 
 use super::evaluate::Evaluator;
-use super::fast::{FastModel, FastNet};
-use super::local::{position_features, reading_features, InputScaling, LocalMapSpec, N_INPUTS};
+use super::plain::{PlainModel, PlainNet};
+use super::features::{position_features, reading_features, InputScaling, LocalMapSpec, N_INPUTS};
 use super::ModelMetadata;
-use crate::arena::Arena;
-use crate::dataset::Dataset;
-use crate::error::{Error, Result};
-use crate::geometry::Vec2;
-use crate::khepera::{BODY_RADIUS, N_SENSORS};
-use crate::rng::{rng_for, stream};
+use crate::world::arena::Arena;
+use crate::data::dataset::Dataset;
+use crate::support::error::{Error, Result};
+use crate::world::geometry::Vec2;
+use crate::robot::khepera::{BODY_RADIUS, N_SENSORS};
+use crate::support::rng::{rng_for, stream};
 use rand::seq::SliceRandom;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -91,7 +91,7 @@ impl<'a> Samples<'a> {
     }
 
     /// Scores of `model` on every cell of every sample in `pool`.
-    pub(crate) fn evaluate(&self, model: &FastModel, pool: &[usize]) -> Evaluator {
+    pub(crate) fn evaluate(&self, model: &PlainModel, pool: &[usize]) -> Evaluator {
         let mut e = Evaluator::new(&self.cells, BODY_RADIUS);
         let mut labels = Vec::with_capacity(self.cells.len());
         for &s in pool {
@@ -113,8 +113,8 @@ pub(crate) fn held_out_report(
     scaling: InputScaling,
     pool: &[usize],
 ) -> Option<super::evaluate::Report> {
-    let fast = FastModel {
-        net: FastNet::from_net(net),
+    let fast = PlainModel {
+        net: PlainNet::from_net(net),
         spec,
         scaling,
     };
@@ -153,7 +153,7 @@ pub(crate) fn split(
 
 /// MSE of `model` over `block` fresh random samples (all cells, as the paper).
 pub(crate) fn block_mse(
-    model: &FastNet,
+    model: &PlainNet,
     data: &Samples,
     pool: &[usize],
     block: usize,
@@ -187,7 +187,7 @@ pub enum Subset {
 /// order). When the dataset is the one the model was trained on (same
 /// hash), only the model's held-out points are scored.
 pub fn evaluate_dataset(
-    model: &FastModel,
+    model: &PlainModel,
     metadata: &ModelMetadata,
     dataset: &Dataset,
     arenas: &[Arena],
@@ -211,7 +211,7 @@ pub fn evaluate_dataset(
     Ok((data.evaluate(model, &pool), subset))
 }
 
-/// Scores of a model on labelled sweeps ([`crate::sweep`]): over every row,
+/// Scores of a model on labelled sweeps ([`crate::calibration::sweep`]): over every row,
 /// and per target (`wall`, `cylinder r=12.5 mm`, … in order of first
 /// appearance), each target's skill measured against its own base rate —
 /// the scores the target's rows would get alone.
@@ -223,10 +223,10 @@ pub struct SweepEvaluation {
 }
 
 /// Scores `model` on sweep rows: each row's local map predicted from its
-/// readings, its true local map the row's geometry ([`crate::sweep::Scene`]:
+/// readings, its true local map the row's geometry ([`crate::calibration::target::Scene`]:
 /// a cell is occupied when its centre lies inside the wall slab or the
 /// cylinder), over the cells of the model's local map.
-pub fn evaluate_sweeps(model: &FastModel, rows: &[crate::sweep::SweepRow]) -> SweepEvaluation {
+pub fn evaluate_sweeps(model: &PlainModel, rows: &[crate::calibration::sweep::SweepRow]) -> SweepEvaluation {
     let cells = model.spec.cells();
     let positions = model.positions(&cells);
     let mut overall = Evaluator::new(&cells, BODY_RADIUS);
@@ -255,15 +255,16 @@ pub fn evaluate_sweeps(model: &FastModel, rows: &[crate::sweep::SweepRow]) -> Sw
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::sweep::{SweepRow, Target};
+    use crate::calibration::sweep::SweepRow;
+    use crate::calibration::target::Target;
 
     /// A 12-1-1 network whose output is the same for every input: the
     /// hidden unit's weights are 0 (σ(0) = ½) and the output's bias makes
     /// σ(½·w + b) = `p`.
-    fn constant(p: f32) -> FastModel {
+    fn constant(p: f32) -> PlainModel {
         let logit = (p / (1.0 - p)).ln();
-        FastModel {
-            net: FastNet::from_layers(vec![
+        PlainModel {
+            net: PlainNet::from_layers(vec![
                 (vec![0.0; N_INPUTS], vec![0.0]),
                 (vec![0.0], vec![logit]),
             ]),

@@ -6,8 +6,8 @@
 
 use super::local_maps::{draw_disc, grid_png};
 use super::{draw_legend, xy_chart, Canvas, DrawResult, PALETTE};
-use crate::error::Result;
-use crate::geometry::Vec2;
+use crate::support::error::Result;
+use crate::world::geometry::Vec2;
 use crate::model::{LocalMapSpec, Report};
 use plotters::prelude::*;
 use std::path::Path;

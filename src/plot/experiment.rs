@@ -2,18 +2,14 @@
 //! method and seed, so the trade-off between short and safe routes shows.
 
 use super::{render_png, Canvas, PALETTE};
-use crate::experiment::ResultRow;
 use plotters::prelude::*;
 use std::path::Path;
 
-/// Writes the length-vs-safety scatter of `rows` (rows without routes are skipped).
-pub fn plot_length_vs_safety(rows: &[ResultRow], title: &str, path: &Path) -> crate::Result<()> {
-    let pts: Vec<(&str, f64, f64)> = rows
-        .iter()
-        .filter_map(|r| Some((r.method.as_str(), r.sum_len_m?, r.sum_alpha_d?)))
-        .collect();
+/// Writes the length-vs-safety scatter of `pts`: (method, Σ Len, Σ α_d),
+/// one point per map.
+pub fn plot_length_vs_safety(pts: &[(&str, f64, f64)], title: &str, path: &Path) -> crate::Result<()> {
     let mut methods: Vec<&str> = Vec::new();
-    for (m, _, _) in &pts {
+    for (m, _, _) in pts {
         if !methods.contains(m) {
             methods.push(m);
         }

@@ -5,34 +5,24 @@
 //! dashed line.
 
 use super::{draw_legend, font, render_png, xy_chart, Canvas, DrawResult, PALETTE};
-use crate::experiment::frontier::{q_of, values, Metric};
-use crate::experiment::report::mean_ci95;
-use crate::experiment::sweep::SweepRow;
 use crate::fusion::Rule;
 use plotters::prelude::*;
 use std::path::Path;
 
-/// One rule's point: mean and CI half-width of Σ Len and Σ α_d.
-struct Point {
-    method: String,
-    rule: Rule,
-    len: (f64, f64),
-    alpha: (f64, f64),
+/// One rule on the frontier: its q (if it has one) and the mean and 95 %
+/// CI half-width over seeds of each plotted metric.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FrontierPoint {
+    pub method: String,
+    pub rule: Rule,
+    pub q: Option<f64>,
+    pub len: (f64, f64),
+    pub alpha: (f64, f64),
+    pub fitness: (f64, f64),
+    pub augmented_occupancy: (f64, f64),
 }
 
-fn points(rows: &[SweepRow]) -> Vec<Point> {
-    crate::experiment::frontier::methods(rows)
-        .into_iter()
-        .filter_map(|m| {
-            Some(Point {
-                method: m.to_string(),
-                rule: Rule::parse(m).ok()?,
-                len: mean_ci95(&values(rows, m, |r| r.sum_len_m)),
-                alpha: mean_ci95(&values(rows, m, |r| r.sum_alpha_d)),
-            })
-        })
-        .collect()
-}
+type Point = FrontierPoint;
 
 /// Padded range of `v ± h` over the points.
 fn span(vals: impl Iterator<Item = (f64, f64)>) -> std::ops::Range<f64> {
@@ -52,21 +42,23 @@ fn span(vals: impl Iterator<Item = (f64, f64)>) -> std::ops::Range<f64> {
 /// The family parameter a point is labelled with (q or w), if any.
 type Label = fn(&Rule) -> Option<f64>;
 
-/// Draws `frontier.png` for the rows of one λ.
-pub fn plot_frontier(rows: &[SweepRow], title: &str, path: &Path) -> crate::Result<()> {
-    let pts = points(rows);
+/// One plotted metric of a point.
+type Metric = fn(&Point) -> (f64, f64);
+
+/// Draws `frontier.png` for the points of one λ.
+pub fn plot_frontier(pts: &[FrontierPoint], title: &str, path: &Path) -> crate::Result<()> {
     render_png(path, 1200, 1100, |root: &Canvas| {
         let (top, bottom) = root.split_vertically(620);
-        frontier_panel(&top, &pts, title)?;
+        frontier_panel(&top, pts, title)?;
         let panels = bottom.split_evenly((1, 4));
         let metrics: [(&str, Metric); 4] = [
-            ("Σ Len (m)", |r| r.sum_len_m),
-            ("Σ α_d", |r| r.sum_alpha_d),
-            ("fitness", |r| r.fitness),
-            ("a_O", |r| r.augmented_occupancy),
+            ("Σ Len (m)", |p| p.len),
+            ("Σ α_d", |p| p.alpha),
+            ("fitness", |p| p.fitness),
+            ("a_O", |p| p.augmented_occupancy),
         ];
         for (area, (name, f)) in panels.iter().zip(metrics) {
-            metric_panel(area, rows, name, f)?;
+            metric_panel(area, pts, name, f)?;
         }
         Ok(())
     })
@@ -144,25 +136,22 @@ fn frontier_panel(area: &Canvas, pts: &[Point], title: &str) -> DrawResult {
     draw_legend(&mut c, SeriesLabelPosition::UpperRight)
 }
 
-fn metric_panel(
-    area: &Canvas,
-    rows: &[SweepRow],
-    name: &str,
-    f: fn(&SweepRow) -> f64,
-) -> DrawResult {
-    let methods = crate::experiment::frontier::methods(rows);
-    let mut pts: Vec<(f64, f64, f64)> = methods
+fn metric_panel(area: &Canvas, points: &[Point], name: &str, f: Metric) -> DrawResult {
+    let mut pts: Vec<(f64, f64, f64)> = points
         .iter()
-        .filter_map(|m| {
-            let q = q_of(&Rule::parse(m).ok()?)?;
+        .filter_map(|p| {
+            let q = p.q?;
             (q > 0.0).then(|| {
-                let (v, h) = mean_ci95(&values(rows, m, f));
+                let (v, h) = f(p);
                 (q, v, if h.is_finite() { h } else { 0.0 })
             })
         })
         .collect();
     pts.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let bayes = mean_ci95(&values(rows, "bayes", f)).0;
+    let bayes = points
+        .iter()
+        .find(|p| p.method == "bayes")
+        .map_or(f64::NAN, |p| f(p).0);
     let yr = span(
         pts.iter()
             .map(|p| (p.1, p.2))

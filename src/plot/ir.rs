@@ -2,8 +2,8 @@
 //! white wall straight ahead) and against the incidence angle, per sensor.
 
 use super::{render_png, xy_chart, Canvas, PALETTE};
-use crate::khepera::ir::IrSensors;
-use crate::khepera::N_SENSORS;
+use crate::robot::khepera::ir::IrSensors;
+use crate::robot::khepera::N_SENSORS;
 use plotters::prelude::*;
 use std::path::Path;
 

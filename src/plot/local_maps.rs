@@ -5,10 +5,10 @@
 //! the robot centre; white = free, black = occupied.
 
 use super::{font, grey, render_png, Canvas, DrawResult};
-use crate::arena::Arena;
-use crate::error::{Error, Result};
-use crate::geometry::Vec2;
-use crate::khepera::{IrReading, Pose, BODY_RADIUS};
+use crate::world::arena::Arena;
+use crate::support::error::{Error, Result};
+use crate::world::geometry::Vec2;
+use crate::robot::khepera::{IrReading, Pose, BODY_RADIUS};
 use crate::model::{InverseSensorModel, LocalMapSpec};
 use plotters::prelude::*;
 use std::path::Path;

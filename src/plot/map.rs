@@ -3,9 +3,9 @@
 //! A* routes) in colour.
 
 use super::{font, grey, render_png, Canvas};
-use crate::arena::Arena;
-use crate::geometry::Vec2;
-use crate::grid::ProbabilityGrid;
+use crate::world::arena::Arena;
+use crate::world::geometry::Vec2;
+use crate::world::grid::ProbabilityGrid;
 use plotters::prelude::*;
 use std::path::Path;
 

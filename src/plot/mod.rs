@@ -1,6 +1,10 @@
 //! Plots as PNG files, drawn with plotters' pure-Rust bitmap backend and an
 //! embedded DejaVu Sans font, so they render without system fonts or
 //! fontconfig. Every PNG is encoded in memory and written atomically.
+//!
+//! Files in dependency order: [`arena`] → [`map`] → [`ir`] → [`pinfo`] →
+//! [`calibration`] → [`local_maps`] → [`evaluate`] → [`training`] →
+//! [`experiment`] → [`frontier`]; each also uses this folder's helpers.
 
 pub mod arena;
 pub mod calibration;
@@ -13,7 +17,7 @@ pub mod map;
 pub mod pinfo;
 pub mod training;
 
-use crate::error::{Error, Result};
+use crate::support::error::{Error, Result};
 use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 use plotters::style::FontStyle;
@@ -55,7 +59,7 @@ where
     let mut png = Vec::new();
     img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
         .map_err(|e| plot_err(path, e))?;
-    crate::io::write_atomic(path, &png)
+    crate::support::io::write_atomic(path, &png)
 }
 
 fn plot_err(path: &Path, e: impl std::fmt::Display) -> Error {
@@ -123,7 +127,7 @@ pub fn font(size: u32) -> TextStyle<'static> {
 
 /// Grey level (0 black … 255 white) for an occupancy probability: white free, black occupied.
 pub fn grey(p: f64) -> RGBColor {
-    let v = crate::grid::pixel_of(p);
+    let v = crate::world::ros_map::pixel_of(p);
     RGBColor(v, v, v)
 }
 

@@ -3,7 +3,7 @@
 //! the stopping target (paper Sec. 4: 0.03).
 
 use super::{font, render_png, Canvas, PALETTE};
-use crate::error::Result;
+use crate::support::error::Result;
 use plotters::prelude::*;
 use std::path::Path;
 

@@ -1,0 +1,489 @@
+//! One sweep engine for the Khepera experiments (Table 2, the frontier and
+//! the regimes): every experiment is a [`Plan`] over the same axes.
+//!
+//! - A **regime** is one combination of `calibrate_every × iterations ×
+//!   slip_scale`; a **unit** is one regime and one seed: one robot run.
+//! - Every rule is fused online on the unit's readings (paired: only the
+//!   rule differs), every map is scored and planned on once per base cost λ,
+//!   and each (unit, λ, rule) gives one [`UnitRow`].
+//! - Units run in parallel (rayon, one task per unit) and are collected by
+//!   index, so the rows do not depend on the thread count. A shard runs the
+//!   units with `index mod N = I − 1` ([`super::shard`]); merged shards
+//!   equal the unsharded run row for row.
+
+use super::pairs::PairsConfig;
+use super::row::{Metrics, Regime, ResultRow, UnitRow};
+use super::shard::Shard;
+use crate::evaluation::diagnostics::diagnose;
+use crate::evaluation::distance::perimeter_distances;
+use crate::evaluation::metrics::{route_totals, score_map};
+use crate::fusion::Rule;
+use crate::mapping::config::MapConfig;
+use crate::mapping::survey::survey_online;
+use crate::mapping::InverseModel;
+use crate::planning::astar::{Connectivity, PlanOptions};
+use crate::planning::routes::{plan_routes, Pair};
+use crate::robot::khepera::Pose;
+use crate::support::error::{Error, Result};
+use crate::support::limits::{self, Quantity, Size};
+use crate::support::progress::Progress;
+use crate::world::arena::Arena;
+use crate::world::grid::{Grid, GridSpec, ProbabilityGrid};
+use crate::world::ideal::CellClass;
+use serde::{Deserialize, Serialize};
+
+/// The axes of a sweep (besides the rules and seeds).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Axes {
+    /// Re-calibration periods K (0 = never).
+    pub calibrate_every: Vec<usize>,
+    /// Sensing iterations per run.
+    pub iterations: Vec<usize>,
+    /// Odometry slip relative to the published figure.
+    pub slip_scale: Vec<f64>,
+    /// Base costs λ of the route cost Σ (λ + μ) (0 = eq. 27).
+    pub base_cost: Vec<f64>,
+}
+
+impl Axes {
+    /// One regime taken from a map config, planned with every λ of `base_cost`.
+    pub fn single(map: &MapConfig, base_cost: Vec<f64>) -> Axes {
+        Axes {
+            calibrate_every: vec![map.calibrate_every],
+            iterations: vec![map.iterations],
+            slip_scale: vec![map.explore.slip_scale],
+            base_cost,
+        }
+    }
+
+    /// Checks every axis; errors name the field.
+    fn validate(&self) -> Result<()> {
+        for (name, empty) in [
+            ("calibrate_every", self.calibrate_every.is_empty()),
+            ("iterations", self.iterations.is_empty()),
+            ("slip_scale", self.slip_scale.is_empty()),
+            ("base_cost", self.base_cost.is_empty()),
+        ] {
+            if empty {
+                return Err(Error::field(name, "must list at least one value"));
+            }
+        }
+        if let Some(i) = self.iterations.iter().find(|&&i| i == 0) {
+            return Err(Error::field("iterations", format!("must be >= 1, got {i}")));
+        }
+        if let Some(s) = self
+            .slip_scale
+            .iter()
+            .find(|s| !(s.is_finite() && **s >= 0.0))
+        {
+            return Err(Error::field("slip_scale", format!("must be >= 0, got {s}")));
+        }
+        if let Some(l) = self
+            .base_cost
+            .iter()
+            .find(|l| !(l.is_finite() && **l >= 0.0))
+        {
+            return Err(Error::field("base_cost", format!("must be >= 0, got {l}")));
+        }
+        Ok(())
+    }
+}
+
+/// One robot run of the sweep: a regime and a seed, numbered in sweep order.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Unit {
+    pub index: usize,
+    pub regime: Regime,
+    pub seed: u64,
+}
+
+/// The units of `axes` × `seeds`, regime-major (calibration, then
+/// iterations, then slip), then seed.
+pub fn units(axes: &Axes, seeds: &[u64]) -> Vec<Unit> {
+    let mut out = Vec::new();
+    for &calibrate_every in &axes.calibrate_every {
+        for &iterations in &axes.iterations {
+            for &slip_scale in &axes.slip_scale {
+                for &seed in seeds {
+                    let regime = Regime {
+                        calibrate_every,
+                        iterations,
+                        slip_scale,
+                    };
+                    out.push(Unit {
+                        index: out.len(),
+                        regime,
+                        seed,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Which maps a sweep keeps, for its outputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Keep {
+    None,
+    /// Every map, and the first unit's path (for its plots).
+    All,
+}
+
+/// A map kept for the outputs to save or draw.
+#[derive(Clone, Debug)]
+pub struct KeptMap {
+    pub unit: usize,
+    pub seed: u64,
+    pub method: String,
+    pub map: ProbabilityGrid,
+    /// The routes planned with the first λ.
+    pub routes: Vec<Vec<(usize, usize)>>,
+    /// The robot's true path (unit 0 only; empty otherwise).
+    pub path: Vec<Pose>,
+}
+
+/// The sweep's output: rows in unit order, and the kept maps.
+#[derive(Clone, Debug, Default)]
+pub struct SweepOutput {
+    pub rows: Vec<UnitRow>,
+    pub maps: Vec<KeptMap>,
+}
+
+/// What an experiment sweeps, as its config states it (unchecked).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Settings {
+    /// Built-in arena name or arena file.
+    pub arena: String,
+    /// The map settings every unit starts from (its regime and seed replace
+    /// `calibrate_every`, `iterations`, `explore.slip_scale` and `seed`).
+    pub map: MapConfig,
+    pub rules: Vec<Rule>,
+    pub axes: Axes,
+    pub pairs: PairsConfig,
+    pub connectivity: Connectivity,
+    /// The floor under μ when A* reads a map (the same for every rule).
+    pub mu_floor: f64,
+    pub keep: Keep,
+}
+
+/// A checked sweep, ready to run: its arena loaded once, its grid, the
+/// true map's classes and distances, and its start/goal pairs. Built only
+/// by [`Plan::new`], which checks every setting, so a `Plan` is valid.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    settings: Settings,
+    arena: Arena,
+    spec: GridSpec,
+    ideal: Grid<CellClass>,
+    dist: Grid<f64>,
+    pairs: Vec<Pair>,
+}
+
+/// The stream the Khepera experiments draw their start/goal pairs from.
+const PAIRS_STREAM: u64 = crate::support::rng::stream::TABLE2_PAIRS;
+
+impl Plan {
+    /// Checks `settings` (errors name the field), loads the arena, checks
+    /// the grid's size and draws (or reads) the pairs.
+    pub fn new(settings: Settings) -> Result<Plan> {
+        super::check_unique("rules", &settings.rules, Rule::name)?;
+        settings.axes.validate()?;
+        super::check_mu_floor(settings.mu_floor)?;
+        settings.pairs.validate()?;
+        let arena = Arena::load(&settings.arena)?;
+        let spec = settings.map.grid_spec(&arena)?;
+        let ideal = arena.ideal_map(spec);
+        let dist = perimeter_distances(&ideal);
+        let pairs = settings.pairs.pairs(&arena, spec, PAIRS_STREAM)?;
+        Ok(Plan {
+            settings,
+            arena,
+            spec,
+            ideal,
+            dist,
+            pairs,
+        })
+    }
+
+    pub fn settings(&self) -> &Settings {
+        &self.settings
+    }
+
+    pub fn arena(&self) -> &Arena {
+        &self.arena
+    }
+
+    pub fn spec(&self) -> GridSpec {
+        self.spec
+    }
+
+    pub fn ideal(&self) -> &Grid<CellClass> {
+        &self.ideal
+    }
+
+    pub fn pairs(&self) -> &[Pair] {
+        &self.pairs
+    }
+
+    /// Rows per unit: one per rule and λ.
+    pub fn rows_per_unit(&self) -> usize {
+        self.settings.rules.len() * self.settings.axes.base_cost.len()
+    }
+
+    /// The units of this plan for `seeds`.
+    pub fn units(&self, seeds: &[u64]) -> Vec<Unit> {
+        units(&self.settings.axes, seeds)
+    }
+
+    /// Checks the work of `seeds` before any model is loaded: every
+    /// iteration of every unit updates at least one cell, within the
+    /// update limit ([`crate::support::limits`]). `what` names the seeds
+    /// (the flag that set them).
+    pub fn check_work(&self, seeds: &[u64], what: &str) -> Result<()> {
+        let axes = &self.settings.axes;
+        let regimes = axes.calibrate_every.len() * axes.slip_scale.len();
+        let per_seed = axes
+            .iterations
+            .iter()
+            .try_fold(0u64, |acc, &i| acc.checked_add(i as u64));
+        let total = per_seed
+            .and_then(|n| n.checked_mul(regimes as u64))
+            .and_then(|n| n.checked_mul(seeds.len() as u64));
+        let label = format!(
+            "{what} {} × {} regime(s): {} robot runs' iterations",
+            seeds.len(),
+            regimes * axes.iterations.len(),
+            total.map_or("too many".to_string(), |n| n.to_string())
+        );
+        limits::current()
+            .check(Quantity::Updates, &label, total.map_or(Size(None), Size::from))
+            .map(|_| ())
+    }
+}
+
+/// Runs the units of `units` that `shard` owns (all if `None`), on
+/// `threads` threads (`None`: all cores). Rows come back in unit order,
+/// whatever the thread count.
+pub fn run<M: InverseModel + Sync>(
+    plan: &Plan,
+    model: &M,
+    units: &[Unit],
+    shard: Option<Shard>,
+    threads: Option<usize>,
+    progress: &(dyn Progress + Sync),
+) -> Result<SweepOutput> {
+    let mine: Vec<Unit> = units
+        .iter()
+        .filter(|u| shard.is_none_or(|s| s.owns(u.index)))
+        .copied()
+        .collect();
+    let total: usize = mine.iter().map(|u| u.regime.iterations).sum();
+    progress.start(total as u64, "sweep");
+    let work = || -> Vec<Result<SweepOutput>> {
+        use rayon::prelude::*;
+        mine.par_iter()
+            .map(|u| run_unit(plan, model, u, progress))
+            .collect()
+    };
+    // `collect` keeps the units' order, whatever thread ran which unit.
+    let parts: Vec<SweepOutput> = match threads {
+        None => work(),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| Error::invalid(format!("cannot start {n} worker threads: {e}")))?
+            .install(work),
+    }
+    .into_iter()
+    .collect::<Result<_>>()?;
+    progress.finish();
+    let mut out = SweepOutput::default();
+    for p in parts {
+        out.rows.extend(p.rows);
+        out.maps.extend(p.maps);
+    }
+    Ok(out)
+}
+
+/// One robot run fused by every rule; one row per λ and rule.
+fn run_unit<M: InverseModel>(
+    plan: &Plan,
+    model: &M,
+    unit: &Unit,
+    progress: &(dyn Progress + Sync),
+) -> Result<SweepOutput> {
+    let s = &plan.settings;
+    let mut cfg = s.map.clone();
+    cfg.seed = unit.seed;
+    cfg.calibrate_every = unit.regime.calibrate_every;
+    cfg.iterations = unit.regime.iterations;
+    cfg.explore.slip_scale = unit.regime.slip_scale;
+    let keep = s.keep == Keep::All;
+    let run = survey_online(
+        &plan.arena,
+        model,
+        &cfg,
+        &s.rules,
+        keep && unit.index == 0,
+        |_| progress.advance(1),
+    )?;
+    let mut out = SweepOutput::default();
+    for (k, rule) in s.rules.iter().enumerate() {
+        let map = run.map(k);
+        let scores = score_map(&map, &plan.ideal)?;
+        for (li, &base_cost) in s.axes.base_cost.iter().enumerate() {
+            let opts = PlanOptions {
+                conn: s.connectivity,
+                base_cost,
+                mu_floor: s.mu_floor,
+                ..PlanOptions::default()
+            };
+            let routes = plan_routes(&map, &plan.pairs, &opts)?;
+            let totals = route_totals(&routes, &plan.dist);
+            let d = diagnose(&map, &plan.ideal, run.fusion.counters(), &routes)?;
+            out.rows.push(UnitRow {
+                unit: unit.index,
+                regime: unit.regime,
+                base_cost,
+                row: ResultRow {
+                    method: rule.name(),
+                    seed: unit.seed,
+                    metrics: Metrics::of_map(Some(totals), &scores, &d),
+                },
+            });
+            if keep && li == 0 {
+                out.maps.push(KeptMap {
+                    unit: unit.index,
+                    seed: unit.seed,
+                    method: rule.name(),
+                    map: map.clone(),
+                    routes,
+                    path: run.true_path.clone(),
+                });
+            }
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::row::Metric;
+    use crate::robot::khepera::IrReading;
+    use crate::support::progress::Silent;
+    use crate::world::geometry::Vec2;
+
+    /// A cheap deterministic inverse model: "occupied" ahead when the front
+    /// sensors see something, free elsewhere, with values down to 0 and 1.
+    struct Toy;
+    impl InverseModel for Toy {
+        fn radius_m(&self) -> f64 {
+            0.04
+        }
+        fn predict(&self, ir: &IrReading, cells: &[Vec2]) -> Vec<f64> {
+            let front = f64::from(ir[2].max(ir[3])) / 1023.0;
+            cells
+                .iter()
+                .map(|c| {
+                    if c.x > 0.02 {
+                        front
+                    } else {
+                        (c.norm() * 10.0).min(1.0) * 0.3
+                    }
+                })
+                .collect()
+        }
+    }
+
+    fn plan() -> Plan {
+        let map = MapConfig {
+            iterations: 60,
+            resolution: 0.01,
+            ..MapConfig::default()
+        };
+        Plan::new(Settings {
+            arena: "khepera-maze".into(),
+            map,
+            rules: vec![
+                Rule::Bayes { prior: 0.5 },
+                Rule::J2,
+                Rule::Pow(0.3),
+                Rule::TBayes(0.5),
+            ],
+            axes: Axes {
+                calibrate_every: vec![20, 0],
+                iterations: vec![40, 60],
+                slip_scale: vec![1.0],
+                base_cost: vec![0.0, 0.05],
+            },
+            pairs: PairsConfig {
+                count: 3,
+                seed: 1,
+                clearance_m: 0.035,
+                min_separation: 0.4,
+                min_detour: 1.0,
+                file: None,
+            },
+            connectivity: Connectivity::Eight,
+            mu_floor: 0.0,
+            keep: Keep::None,
+        })
+        .unwrap()
+    }
+
+    fn setup_run(plan: &Plan, shard: Option<Shard>, threads: Option<usize>) -> SweepOutput {
+        let us = plan.units(&[1, 2, 3]);
+        assert_eq!(us.len(), 12);
+        run(plan, &Toy, &us, shard, threads, &Silent).unwrap()
+    }
+
+    #[test]
+    fn one_thread_equals_many_and_shards_cover_the_whole() {
+        let plan = plan();
+        let whole = setup_run(&plan, None, Some(1));
+        assert_eq!(whole.rows.len(), 12 * 4 * 2);
+        let many = setup_run(&plan, None, Some(3));
+        assert_eq!(whole.rows, many.rows);
+        let mut parts = Vec::new();
+        for i in 1..=3 {
+            let part = setup_run(&plan, Some(Shard { index: i, count: 3 }), Some(2));
+            assert!(part.rows.iter().all(|r| r.unit % 3 == i - 1));
+            parts.push(part.rows);
+        }
+        let merged = crate::experiment::shard::merge_rows(parts, 12, 8).unwrap();
+        assert_eq!(merged, whole.rows);
+        // the rules differ on the same readings
+        let fit = |m: &str| {
+            whole
+                .rows
+                .iter()
+                .find(|r| r.row.method == m)
+                .unwrap()
+                .row
+                .get(Metric::Fitness)
+        };
+        assert_ne!(fit("bayes"), fit("j2"));
+    }
+
+    #[test]
+    fn settings_are_checked_and_the_work_bounded() {
+        let base = plan().settings().clone();
+        let mut bad = base.clone();
+        bad.rules.push(Rule::J2);
+        let e = Plan::new(bad).unwrap_err().to_string();
+        assert!(e.contains("rules") && e.contains("twice"), "{e}");
+        let mut bad = base.clone();
+        bad.axes.iterations = vec![];
+        assert!(Plan::new(bad).unwrap_err().to_string().contains("iterations"));
+        let mut huge = base.clone();
+        huge.axes.iterations = vec![1 << 40];
+        let e = Plan::new(huge)
+            .unwrap()
+            .check_work(&[1, 2, 3], "--seeds")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("--seeds") && e.contains("IRMODEL_MAX_UPDATES"), "{e}");
+    }
+}

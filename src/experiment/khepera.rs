@@ -1,0 +1,360 @@
+//! The Khepera experiments as one type: table2, frontier and regimes are
+//! each a config over the sweep engine ([`super::engine`]). [`Experiment`]
+//! holds which one and its config (as `sweep.json` and `config.json` record
+//! it); a [`Study`] is one checked and prepared run of it (its [`Plan`],
+//! arena loaded once, and its seeds), which runs, writes its outputs, or
+//! is rebuilt from shards by [`merge`].
+//!
+//! Output layout of a run, in `dir`: `pairs.json`; for table2 every map as
+//! `maps/<method>-seed<k>.{pgm,yaml,csv}` and unit 0's maps as
+//! `map-<method>.png`; then either a shard's `rows.csv` and `sweep.json`,
+//! or the whole run's `config.json` and its tables and plots.
+
+use super::engine::{run, Keep, KeptMap, Plan, Settings, SweepOutput};
+use super::frontier::{self, FrontierConfig};
+use super::regimes::{self, RegimesConfig};
+use super::row::{check_finite, read_unit_rows, unit_csv, UnitRow};
+use super::shard::{find_shards, merge_rows, Shard, ShardInfo, INFO_FILE, ROWS_FILE};
+use super::table2::{self, Table2Config};
+use crate::mapping::InverseModel;
+use crate::plot::map::{cells_to_world, plot_map, Overlay};
+use crate::plot::PALETTE;
+use crate::support::error::{Error, Result};
+use crate::support::io;
+use crate::support::progress::Progress;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Which Khepera experiment, with its config.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "experiment", content = "config", rename_all = "lowercase")]
+pub enum Experiment {
+    Table2(Table2Config),
+    Frontier(FrontierConfig),
+    Regimes(RegimesConfig),
+}
+
+/// Config keys every Khepera experiment refuses, with the reason.
+const REFUSED: [(&str, &str); 1] = [(
+    "dataset",
+    "is not a key of the Khepera experiments (it was never read): they map with a trained model; train one on the dataset and give its folder as `model`",
+)];
+
+/// Config keys regimes refuses besides: its axes set them.
+const REFUSED_BY_REGIMES: [(&str, &str); 4] = [
+    REFUSED[0],
+    (
+        "map.iterations",
+        "is set per regime by the top-level `iterations` axis",
+    ),
+    (
+        "map.calibrate_every",
+        "is set per regime by the top-level `calibrate_every` axis",
+    ),
+    (
+        "map.explore.slip_scale",
+        "is set per regime by the top-level `slip_scale` axis",
+    ),
+];
+
+impl Experiment {
+    /// The experiment `name` (`table2`, `frontier`, `regimes`) with the
+    /// config read from `path` over its defaults (every key optional), or
+    /// its defaults; errors name the file, the line and the key.
+    pub fn load(name: &str, path: Option<&Path>) -> Result<Experiment> {
+        fn read<T: Serialize + serde::de::DeserializeOwned + Default>(
+            path: Option<&Path>,
+            refused: &[(&str, &str)],
+        ) -> Result<T> {
+            path.map_or_else(
+                || Ok(T::default()),
+                |p| io::read_config(p, &T::default(), &[], refused),
+            )
+        }
+        Ok(match name {
+            "table2" => Experiment::Table2(read(path, &REFUSED)?),
+            "frontier" => Experiment::Frontier(read(path, &REFUSED)?),
+            "regimes" => Experiment::Regimes(read(path, &REFUSED_BY_REGIMES)?),
+            _ => {
+                return Err(Error::invalid(format!(
+                    "no Khepera experiment `{name}` (table2, frontier, regimes)"
+                )))
+            }
+        })
+    }
+
+    pub fn name(&self) -> &'static str {
+        match self {
+            Experiment::Table2(_) => "table2",
+            Experiment::Frontier(_) => "frontier",
+            Experiment::Regimes(_) => "regimes",
+        }
+    }
+
+    /// Seeds when none are asked for.
+    pub fn default_seeds(&self) -> usize {
+        match self {
+            Experiment::Frontier(_) => 10,
+            _ => 5,
+        }
+    }
+
+    /// The model folder the config names (`None`: the built-in default).
+    pub fn model_dir(&self) -> Option<&Path> {
+        match self {
+            Experiment::Table2(c) => c.model.as_deref(),
+            Experiment::Frontier(c) => c.model.as_deref(),
+            Experiment::Regimes(c) => c.model.as_deref(),
+        }
+    }
+
+    /// `experiments/results/<name>`.
+    pub fn default_out(&self) -> PathBuf {
+        Path::new("experiments/results").join(self.name())
+    }
+
+    fn settings(&self) -> Result<Settings> {
+        match self {
+            Experiment::Table2(c) => Ok(c.settings()),
+            Experiment::Frontier(c) => c.settings(),
+            Experiment::Regimes(c) => Ok(c.settings()),
+        }
+    }
+
+    fn config_value(&self) -> std::result::Result<serde_json::Value, serde_json::Error> {
+        match self {
+            Experiment::Table2(c) => serde_json::to_value(c),
+            Experiment::Frontier(c) => serde_json::to_value(c),
+            Experiment::Regimes(c) => serde_json::to_value(c),
+        }
+    }
+}
+
+/// One checked run of an experiment: its plan and seeds 1..=N.
+#[derive(Debug)]
+pub struct Study {
+    experiment: Experiment,
+    plan: Plan,
+    seeds: Vec<u64>,
+}
+
+impl Study {
+    /// Checks the experiment's settings into a [`Plan`] (errors name the
+    /// field, in `config` when the settings came from a file) and bounds
+    /// the work of `seeds` seeds, all before any model is loaded. `seeds_flag`
+    /// names where the seed count came from, for the message.
+    pub fn new(
+        experiment: Experiment,
+        seeds: usize,
+        seeds_flag: &str,
+        config: Option<&Path>,
+    ) -> Result<Study> {
+        let in_config = |e: Error| match config {
+            Some(p) => e.in_file(p),
+            None => e,
+        };
+        if seeds == 0 {
+            return Err(Error::invalid(format!("{seeds_flag} must be at least 1")));
+        }
+        let plan = Plan::new(experiment.settings().map_err(in_config)?).map_err(in_config)?;
+        let seeds: Vec<u64> = (1..=seeds as u64).collect();
+        plan.check_work(&seeds, seeds_flag)?;
+        Ok(Study {
+            experiment,
+            plan,
+            seeds,
+        })
+    }
+
+    pub fn experiment(&self) -> &Experiment {
+        &self.experiment
+    }
+
+    pub fn plan(&self) -> &Plan {
+        &self.plan
+    }
+
+    pub fn seeds(&self) -> &[u64] {
+        &self.seeds
+    }
+
+    /// The units of `shard` (all if `None`) on `threads` threads.
+    pub fn run<M: InverseModel + Sync>(
+        &self,
+        model: &M,
+        shard: Option<Shard>,
+        threads: Option<usize>,
+        progress: &(dyn Progress + Sync),
+    ) -> Result<SweepOutput> {
+        run(
+            &self.plan,
+            model,
+            &self.plan.units(&self.seeds),
+            shard,
+            threads,
+            progress,
+        )
+    }
+
+    /// Number of robot runs in `output`.
+    pub fn robot_runs(&self, output: &SweepOutput) -> usize {
+        output.rows.len() / self.plan.rows_per_unit().max(1)
+    }
+
+    /// Writes a run's outputs into `dir` (see the module docs): a shard's
+    /// rows and `sweep.json`, or the whole run's tables.
+    pub fn write(&self, output: &SweepOutput, shard: Option<Shard>, dir: &Path) -> Result<()> {
+        io::write_json(&dir.join("pairs.json"), &self.plan.pairs())?;
+        let files = self.save_maps(&output.maps, dir)?;
+        match shard {
+            Some(shard) => {
+                let file = dir.join(ROWS_FILE);
+                io::write_atomic(&file, &unit_csv(&file, &output.rows)?)?;
+                let info = ShardInfo {
+                    experiment: self.experiment.clone(),
+                    seeds: self.seeds.clone(),
+                    shard,
+                    files,
+                };
+                io::write_json(&dir.join(INFO_FILE), &info)
+            }
+            None => self.write_tables(&output.rows, dir),
+        }
+    }
+
+    /// `config.json` (the config and the IR profile's hash) and the tables
+    /// and plots of a complete set of rows.
+    fn write_tables(&self, rows: &[UnitRow], dir: &Path) -> Result<()> {
+        io::write_json(&dir.join("config.json"), &self.config_json()?)?;
+        match &self.experiment {
+            Experiment::Table2(c) => {
+                let rows: Vec<_> = rows.iter().map(|r| r.row.clone()).collect();
+                table2::write_tables(c, &self.plan, &self.seeds, &rows, dir)
+            }
+            Experiment::Frontier(c) => frontier::write_tables(c, &self.seeds, rows, dir),
+            Experiment::Regimes(c) => regimes::write_tables(c, &self.seeds, rows, dir),
+        }
+    }
+
+    /// The config as `config.json` records it, with the IR profile's hash.
+    pub fn config_json(&self) -> Result<serde_json::Value> {
+        let mut v = self
+            .experiment
+            .config_value()
+            .map_err(|e| Error::invalid(format!("cannot encode the config: {e}")))?;
+        v["ir_profile_sha256"] = self.plan.settings().map.profile()?.hash().into();
+        Ok(v)
+    }
+
+    /// Every kept map as `maps/<method>-seed<k>.{pgm,yaml,csv}`, and unit
+    /// 0's as `map-<method>.png` with its routes and path; returns the
+    /// files written (relative to `dir`).
+    fn save_maps(&self, maps: &[KeptMap], dir: &Path) -> Result<Vec<String>> {
+        let mut files = Vec::new();
+        if self.plan.settings().keep != Keep::All {
+            return Ok(files);
+        }
+        for m in maps {
+            let stem = format!("{}-seed{}", m.method, m.seed);
+            crate::world::ros_map::save_map_files(&m.map, &dir.join("maps"), &stem)?;
+            files.extend(["pgm", "yaml", "csv"].map(|e| format!("maps/{stem}.{e}")));
+            if m.unit == 0 {
+                let png = format!("map-{}.png", m.method);
+                self.plot_map(m, &dir.join(&png))?;
+                files.push(png);
+            }
+        }
+        Ok(files)
+    }
+
+    fn plot_map(&self, m: &KeptMap, file: &Path) -> Result<()> {
+        let overlays = [
+            Overlay {
+                label: format!("{} A* routes", m.routes.len()),
+                color: PALETTE[1],
+                lines: cells_to_world(&m.map, &m.routes),
+                endpoints: true,
+            },
+            Overlay {
+                label: "robot path".into(),
+                color: plotters::style::RGBColor(110, 190, 110),
+                lines: vec![m.path.iter().map(|p| p.position()).collect()],
+                endpoints: false,
+            },
+        ];
+        let title = format!(
+            "{} map, seed {} ({} iterations)",
+            m.method,
+            m.seed,
+            self.plan.settings().map.iterations
+        );
+        plot_map(&m.map, Some(self.plan.arena()), &title, &overlays, file)
+    }
+}
+
+/// The shard folders in a folder, merged: the study they ran (prepared
+/// anew), their rows in unit order, and what to copy from them.
+pub struct Merged {
+    pub study: Study,
+    rows: Vec<UnitRow>,
+    pairs: Vec<u8>,
+    /// (shard folder, file relative to it) for every map file.
+    files: Vec<(PathBuf, String)>,
+    pub shards: usize,
+}
+
+/// Reads the shard folders `shard-I-of-N` of one sweep in `dir` and checks
+/// them: all N of the same sweep, every file they list present, the same
+/// pairs, every unit's rows once and finite.
+pub fn merge(dir: &Path) -> Result<Merged> {
+    let folders = find_shards::<Experiment>(dir)?;
+    let info = folders[0].1.clone();
+    let study = Study::new(
+        info.experiment.clone(),
+        info.seeds.len(),
+        "seeds",
+        None,
+    )?;
+    if study.seeds != info.seeds {
+        return Err(Error::format(
+            folders[0].0.join(INFO_FILE),
+            "`seeds` must be 1..=N",
+        ));
+    }
+    let pairs = io::read_bytes(&folders[0].0.join("pairs.json"))?;
+    let mut shards = Vec::with_capacity(folders.len());
+    let mut files = Vec::new();
+    for (folder, info) in &folders {
+        let rows_file = folder.join(ROWS_FILE);
+        let rows = read_unit_rows(&rows_file)?;
+        check_finite(&rows_file, &rows)?;
+        shards.push(rows);
+        if io::read_bytes(&folder.join("pairs.json"))? != pairs {
+            return Err(Error::format(
+                folder.join("pairs.json"),
+                "other start/goal pairs than shard 1's",
+            ));
+        }
+        files.extend(info.files.iter().map(|f| (folder.clone(), f.clone())));
+    }
+    let n_units = study.plan.units(&study.seeds).len();
+    let rows = merge_rows(shards, n_units, study.plan.rows_per_unit())?;
+    Ok(Merged {
+        study,
+        rows,
+        pairs,
+        files,
+        shards: folders.len(),
+    })
+}
+
+impl Merged {
+    /// Writes what the unsharded run writes (every file but `timing.json`).
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        io::write_atomic(&dir.join("pairs.json"), &self.pairs)?;
+        for (folder, f) in &self.files {
+            io::write_atomic(&dir.join(f), &io::read_bytes(&folder.join(f))?)?;
+        }
+        self.study.write_tables(&self.rows, dir)
+    }
+}

@@ -1,0 +1,182 @@
+//! Shards of a sweep: `--shard I/N` runs the units with index mod N = I − 1
+//! into a folder `shard-I-of-N` (its rows, pairs, maps and `sweep.json`,
+//! which says what it ran); [`find_shards`] and [`merge_rows`] put the N
+//! folders of one sweep back together in unit order, so merged shards give
+//! the same files as the unsharded run.
+
+use super::row::UnitRow;
+use crate::support::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// Shard `index` of `count` (1-based), as in `--shard I/N`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    pub index: usize,
+    pub count: usize,
+}
+
+impl std::str::FromStr for Shard {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Shard> {
+        let bad = || Error::field("shard", format!("expected I/N with 1 <= I <= N, got `{s}`"));
+        let (i, n) = s.split_once('/').ok_or_else(bad)?;
+        let index: usize = i.trim().parse().map_err(|_| bad())?;
+        let count: usize = n.trim().parse().map_err(|_| bad())?;
+        if index == 0 || index > count {
+            return Err(bad());
+        }
+        Ok(Shard { index, count })
+    }
+}
+
+impl Shard {
+    /// The folder name of the shard's output: `shard-I-of-N`.
+    pub fn folder(&self) -> String {
+        format!("shard-{}-of-{}", self.index, self.count)
+    }
+
+    /// Whether unit number `unit` belongs to this shard.
+    pub fn owns(&self, unit: usize) -> bool {
+        unit % self.count == self.index - 1
+    }
+}
+
+/// `sweep.json` of a shard folder: what the shard ran (the experiment `E`
+/// and its seeds), and the files it wrote besides its rows (paths relative
+/// to the folder), for the merge.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ShardInfo<E> {
+    pub experiment: E,
+    pub seeds: Vec<u64>,
+    pub shard: Shard,
+    pub files: Vec<String>,
+}
+
+/// The file of a shard folder that lists what it ran.
+pub const INFO_FILE: &str = "sweep.json";
+/// The file of a shard folder that holds its rows.
+pub const ROWS_FILE: &str = "rows.csv";
+
+/// The shard folders `shard-I-of-N` in `dir`, checked to be all N of one
+/// sweep, in shard order, with their `sweep.json`.
+pub fn find_shards<E>(dir: &Path) -> Result<Vec<(PathBuf, ShardInfo<E>)>>
+where
+    E: serde::de::DeserializeOwned + PartialEq,
+{
+    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+    let mut found: Vec<PathBuf> = Vec::new();
+    for e in entries {
+        let p = e.map_err(|e| Error::io(dir, e))?.path();
+        let name = p.file_name().unwrap_or_default().to_string_lossy();
+        if p.is_dir() && name.starts_with("shard-") && !name.contains(".staging-") {
+            found.push(p);
+        }
+    }
+    found.sort();
+    let Some(first) = found.first() else {
+        return Err(Error::invalid(format!(
+            "{}: no shard folders `shard-I-of-N` (run with a shard I/N first)",
+            dir.display()
+        )));
+    };
+    let info0: ShardInfo<E> = crate::support::io::read_json(&first.join(INFO_FILE))?;
+    let count = info0.shard.count;
+    let mut out = Vec::with_capacity(count.min(found.len()));
+    for index in 1..=count {
+        let s = Shard { index, count };
+        let folder = dir.join(s.folder());
+        if !folder.is_dir() {
+            return Err(Error::invalid(format!(
+                "{}: missing: run shard {index}/{count} first",
+                folder.display()
+            )));
+        }
+        let info: ShardInfo<E> = crate::support::io::read_json(&folder.join(INFO_FILE))?;
+        if info.shard != s || info.experiment != info0.experiment || info.seeds != info0.seeds {
+            return Err(Error::format(
+                folder.join(INFO_FILE),
+                format!(
+                    "not shard {index}/{count} of the same sweep as {}",
+                    first.display()
+                ),
+            ));
+        }
+        for f in &info.files {
+            let inside = Path::new(f)
+                .components()
+                .all(|c| matches!(c, std::path::Component::Normal(_)));
+            if !inside {
+                return Err(Error::format(
+                    folder.join(INFO_FILE),
+                    format!("lists `{f}`, which is not a path inside the shard folder"),
+                ));
+            }
+            if !folder.join(f).is_file() {
+                return Err(Error::format(
+                    folder.join(INFO_FILE),
+                    format!("lists `{f}`, which the shard folder no longer holds"),
+                ));
+            }
+        }
+        out.push((folder, info));
+    }
+    if found.len() != count {
+        return Err(Error::invalid(format!(
+            "{}: {} shard folders, but the sweep has {count} shards",
+            dir.display(),
+            found.len()
+        )));
+    }
+    Ok(out)
+}
+
+/// Puts the rows of all shards of a sweep of `n_units` units back in unit
+/// order (stable within a unit), checking that every unit is there exactly
+/// once, with its `rows_per_unit` rows (rules × λ).
+pub fn merge_rows(
+    shards: Vec<Vec<UnitRow>>,
+    n_units: usize,
+    rows_per_unit: usize,
+) -> Result<Vec<UnitRow>> {
+    let mut rows: Vec<UnitRow> = shards.into_iter().flatten().collect();
+    rows.sort_by_key(|r| r.unit);
+    let mut count = vec![0usize; n_units];
+    for r in &rows {
+        match count.get_mut(r.unit) {
+            Some(c) => *c += 1,
+            None => {
+                return Err(Error::invalid(format!(
+                    "a shard has rows of unit {} but the sweep has {n_units} units",
+                    r.unit
+                )))
+            }
+        }
+    }
+    if let Some(u) = count.iter().position(|&c| c != rows_per_unit) {
+        return Err(Error::invalid(format!(
+            "unit {u} has {} rows in the shards, expected {rows_per_unit}: run every shard I/N once before merging",
+            count[u]
+        )));
+    }
+    Ok(rows)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn shards_parse() {
+        assert_eq!(
+            "2/5".parse::<Shard>().unwrap(),
+            Shard { index: 2, count: 5 }
+        );
+        for bad in ["0/3", "4/3", "x", "1/0", "1/"] {
+            let e = bad.parse::<Shard>().unwrap_err().to_string();
+            assert!(e.contains("shard"), "{e}");
+        }
+        let s = Shard { index: 2, count: 3 };
+        assert!(s.owns(1) && s.owns(4) && !s.owns(0));
+    }
+}

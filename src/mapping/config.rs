@@ -1,0 +1,117 @@
+//! The settings of one mapping run: the `map` command's flags and the map
+//! keys of the experiment configs.
+
+use crate::robot::khepera::ir::IrProfile;
+use crate::robot::khepera::sim::ExploreConfig;
+use crate::fusion::Clamp;
+use crate::support::error::{Error, Result};
+use crate::world::arena::Arena;
+use crate::world::grid::GridSpec;
+use serde::{Deserialize, Serialize};
+
+/// Which pose the local maps are placed with: `odometry` or `truth`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PoseSource {
+    /// Dead reckoning from the encoders (re-calibrated every K iterations).
+    Odometry,
+    /// The true pose (no odometry error), for ablations.
+    Truth,
+}
+
+impl std::str::FromStr for PoseSource {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "odometry" => Ok(PoseSource::Odometry),
+            "truth" => Ok(PoseSource::Truth),
+            _ => Err(Error::field(
+                "pose",
+                format!("must be `odometry` or `truth`, got `{s}`"),
+            )),
+        }
+    }
+}
+
+/// Settings of one mapping run: the `map` command's flags and the map keys
+/// of the experiment configs. Defaults (the paper's run) are in [`Default`].
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct MapConfig {
+    /// Sensing iterations (the paper: 1000).
+    pub iterations: usize,
+    /// Cell side of the global map (m).
+    pub resolution: f64,
+    /// Cells of wall around the arena in the map.
+    pub margin_cells: usize,
+    /// Seed of the start pose, sensor noise, wheel slip and wander (set by
+    /// `--seed` or per experiment seed, so not a config key).
+    #[serde(skip)]
+    pub seed: u64,
+    /// Snap the dead-reckoning estimate to the true pose every K iterations (0 = never).
+    pub calibrate_every: usize,
+    pub pose: PoseSource,
+    /// Per-update clamp of the accumulated evidence, an **ablation**
+    /// (`clamp = [lo, hi]`); none by default: readings are bounded instead
+    /// ([`crate::fusion::bound`]).
+    pub clamp: Option<Clamp>,
+    pub explore: ExploreConfig,
+    /// IR profile the simulated robot senses with: a profile file
+    /// (`irmodel calibrate` writes one); `None`: the built-in default.
+    pub ir_profile: Option<String>,
+}
+
+/// Default K of `--calibrate-every`: every 50 iterations (about 0.5 m of travel).
+pub const DEFAULT_CALIBRATE_EVERY: usize = 50;
+
+impl MapConfig {
+    /// Checks every setting; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        crate::support::limits::check_resolution("resolution", self.resolution)?;
+        if self.iterations == 0 {
+            return Err(Error::field("iterations", "must be at least 1"));
+        }
+        self.explore.validate().map_err(|e| e.within("explore"))?;
+        // Every iteration updates at least one cell: a bound checked before
+        // the model (and so the local map's size) is known.
+        crate::support::limits::current().check(
+            crate::support::limits::Quantity::Updates,
+            "`iterations` (one cell update each at the least)",
+            self.iterations,
+        )?;
+        Ok(())
+    }
+
+    /// The map's grid on `arena`, after [`MapConfig::validate`]; its size is
+    /// checked ([`Arena::checked_grid_spec`]), so callers can refuse bad
+    /// settings before loading or training a model.
+    pub fn grid_spec(&self, arena: &Arena) -> Result<GridSpec> {
+        self.validate()?;
+        arena.checked_grid_spec("resolution", self.resolution, self.margin_cells)
+    }
+}
+
+impl Default for MapConfig {
+    fn default() -> Self {
+        MapConfig {
+            iterations: 1000,
+            resolution: 0.005,
+            margin_cells: 2,
+            seed: 1,
+            calibrate_every: DEFAULT_CALIBRATE_EVERY,
+            pose: PoseSource::Odometry,
+            clamp: None,
+            explore: ExploreConfig::default(),
+            ir_profile: None,
+        }
+    }
+}
+
+impl MapConfig {
+    /// The IR profile of [`MapConfig::ir_profile`] (read from its file).
+    pub fn profile(&self) -> Result<IrProfile> {
+        self.ir_profile
+            .as_deref()
+            .map_or_else(|| Ok(IrProfile::default()), IrProfile::load)
+    }
+}

@@ -1,0 +1,88 @@
+//! The loop of Fig. 17 up to the local map: the robot moves under
+//! Braitenberg avoidance, reads its IR sensors and encoders, estimates its
+//! pose by dead reckoning (re-calibrated every K iterations), and the
+//! inverse sensor model turns each reading into a local map.
+
+use super::config::{MapConfig, PoseSource};
+use super::reach::{cells_in_reach, check_local_size};
+use super::InverseModel;
+use crate::robot::khepera::ir::IrSensors;
+use crate::robot::khepera::sim::{random_free_pose, Explorer};
+use crate::robot::khepera::Pose;
+use crate::support::error::Result;
+use crate::support::rng::{rng_for, stream};
+use crate::world::arena::Arena;
+use crate::world::grid::GridSpec;
+
+/// One sensing iteration as the loop hands it on: its local map (bounded
+/// readings, [`crate::fusion::bound`]), the true pose and the pose used.
+pub struct Sensed<'a> {
+    pub cells: &'a [usize],
+    pub p: &'a [f64],
+    pub true_pose: Pose,
+    pub pose: Pose,
+}
+
+/// What a run reports besides its local maps.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunStats {
+    pub spec: GridSpec,
+    /// Steps whose translation a wall blocked.
+    pub collisions: u64,
+    /// Mean distance between the pose used for mapping and the true one (m).
+    pub mean_pose_error_m: f64,
+}
+
+/// The loop of Fig. 17 up to the local map: runs the robot in `arena` for
+/// `config.iterations` sensing iterations, turns every reading into a
+/// local map with `model` (one batched call per reading), bounds it, and
+/// hands it to `visit` with the iteration number.
+pub fn explore<M: InverseModel>(
+    arena: &Arena,
+    model: &M,
+    config: &MapConfig,
+    mut visit: impl FnMut(usize, Sensed<'_>),
+) -> Result<RunStats> {
+    let spec = config.grid_spec(arena)?;
+    let radius = model.radius_m();
+    check_local_size(config, radius)?;
+    let start = random_free_pose(arena, 0.02, &mut rng_for(config.seed, stream::START))?;
+    let mut robot = Explorer::new(
+        arena,
+        start,
+        IrSensors::new(config.profile()?),
+        config.explore,
+        config.seed,
+    );
+    let (mut cells, mut local) = (Vec::new(), Vec::new());
+    let mut err_sum = 0.0;
+    for it in 1..=config.iterations {
+        let step = robot.step(arena);
+        let mut estimate = step.estimate;
+        if config.calibrate_every > 0 && it % config.calibrate_every == 0 {
+            robot.calibrate();
+            estimate = step.true_pose;
+        }
+        let pose = match config.pose {
+            PoseSource::Odometry => estimate,
+            PoseSource::Truth => step.true_pose,
+        };
+        err_sum += (pose.position() - step.true_pose.position()).norm();
+        cells_in_reach(&spec, &pose, radius, &mut cells, &mut local);
+        let p = crate::fusion::bound_readings(model.predict(&step.ir, &local));
+        visit(
+            it,
+            Sensed {
+                cells: &cells,
+                p: &p,
+                true_pose: step.true_pose,
+                pose,
+            },
+        );
+    }
+    Ok(RunStats {
+        spec,
+        collisions: robot.drive.collisions,
+        mean_pose_error_m: err_sum / config.iterations as f64,
+    })
+}

@@ -1,0 +1,39 @@
+//! The mapping loop of the paper's Fig. 17 (Sec. 4).
+//!
+//! For each sensing iteration: the robot moves under Braitenberg avoidance;
+//! the 8 IR readings and the encoder ticks are read; the pose is estimated
+//! by dead reckoning (re-calibrated at known points every K iterations); the
+//! inverse sensor model gives the local map — P(occupied) for every global
+//! cell whose centre lies within the local-map radius of the estimated pose,
+//! in one batched call; those cells are fused with the chosen rule (one
+//! addition of pseudo-information per cell, eq. 11/15) and written back.
+//! The global map starts at P = 1/2 everywhere.
+//!
+//! Files in dependency order: [`config`] (the settings of a run) →
+//! [`reach`] (the cells a local map covers) → [`explore`] (the loop up to
+//! the local map) → [`survey`] (every rule fused online, the paths kept).
+
+pub mod config;
+pub mod explore;
+pub mod reach;
+pub mod survey;
+
+use crate::robot::khepera::IrReading;
+use crate::world::geometry::Vec2;
+
+/// An inverse sensor model: P(occupied) of cells (robot frame) given a reading.
+pub trait InverseModel {
+    /// Radius of the local map around the robot centre (m).
+    fn radius_m(&self) -> f64;
+    /// P(occupied) for each cell centre `cells` (robot frame, x forward, y left).
+    fn predict(&self, ir: &IrReading, cells: &[Vec2]) -> Vec<f64>;
+}
+
+impl InverseModel for crate::model::InverseSensorModel {
+    fn radius_m(&self) -> f64 {
+        self.spec().radius_m
+    }
+    fn predict(&self, ir: &IrReading, cells: &[Vec2]) -> Vec<f64> {
+        crate::model::InverseSensorModel::predict(self, ir, cells)
+    }
+}

@@ -1,0 +1,158 @@
+//! A whole mapping run: every local map fused into one evidence grid per
+//! rule as soon as it is read (paper Fig. 17, "fuse cell by cell, write
+//! back"), so several rules are compared on the very same readings and
+//! memory does not grow with the iterations.
+
+use super::config::MapConfig;
+use super::explore::explore;
+use super::InverseModel;
+use crate::fusion::{OnlineFusion, Rule};
+use crate::robot::khepera::Pose;
+use crate::support::error::Result;
+use crate::world::arena::Arena;
+use crate::world::grid::{Grid, GridSpec, ProbabilityGrid};
+
+/// What an online robot run leaves behind: every rule's evidence grid with
+/// the shared counters (memory `rules × cells`, whatever the iterations).
+#[derive(Clone, Debug)]
+pub struct OnlineSurvey {
+    pub spec: GridSpec,
+    pub fusion: OnlineFusion,
+    /// The true and the estimated path, if asked for (they grow with the
+    /// iterations, 48 bytes per iteration).
+    pub true_path: Vec<Pose>,
+    pub estimated_path: Vec<Pose>,
+    /// Number of cell updates over the whole run.
+    pub fused_cells: u64,
+    pub collisions: u64,
+    /// Mean distance between the pose used for mapping and the true one (m).
+    pub mean_pose_error_m: f64,
+}
+
+impl OnlineSurvey {
+    /// The map of rule number `k`.
+    pub fn map(&self, k: usize) -> ProbabilityGrid {
+        Grid {
+            spec: self.spec,
+            data: self.fusion.probabilities(k),
+        }
+    }
+}
+
+/// Runs [`explore`] and fuses every local map into one evidence grid per
+/// rule of `rules` as soon as it is read, then drops it, so memory does not
+/// grow with the iterations (the paths are kept only if `keep_path`).
+/// The per-update clamp is `config.clamp` (an ablation; `None` by default).
+pub fn survey_online<M: InverseModel>(
+    arena: &Arena,
+    model: &M,
+    config: &MapConfig,
+    rules: &[Rule],
+    keep_path: bool,
+    mut progress: impl FnMut(usize),
+) -> Result<OnlineSurvey> {
+    let len = config.grid_spec(arena)?.len();
+    let mut fusion = OnlineFusion::new(rules, len, config.clamp);
+    let (mut true_path, mut estimated_path, mut fused_cells) = (Vec::new(), Vec::new(), 0u64);
+    let stats = explore(arena, model, config, |it, s| {
+        fusion.update(s.cells, s.p);
+        fused_cells += s.cells.len() as u64;
+        if keep_path {
+            true_path.push(s.true_pose);
+            estimated_path.push(s.pose);
+        }
+        progress(it);
+    })?;
+    Ok(OnlineSurvey {
+        spec: stats.spec,
+        fusion,
+        true_path,
+        estimated_path,
+        fused_cells,
+        collisions: stats.collisions,
+        mean_pose_error_m: stats.mean_pose_error_m,
+    })
+}
+
+/// The true and estimated poses of every iteration as CSV (theta in degrees).
+pub fn trajectory_csv(true_path: &[Pose], estimated_path: &[Pose]) -> String {
+    let mut out = String::from("iteration,true_x,true_y,true_theta,est_x,est_y,est_theta\n");
+    for (i, (t, e)) in true_path.iter().zip(estimated_path).enumerate() {
+        out.push_str(&format!(
+            "{},{:.6},{:.6},{:.3},{:.6},{:.6},{:.3}\n",
+            i + 1,
+            t.x,
+            t.y,
+            t.theta.to_degrees(),
+            e.x,
+            e.y,
+            e.theta.to_degrees()
+        ));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mapping::config::PoseSource;
+    use crate::robot::khepera::IrReading;
+    use crate::world::geometry::Vec2;
+
+    /// A model that says "probably free" everywhere.
+    struct Constant(f64);
+    impl InverseModel for Constant {
+        fn radius_m(&self) -> f64 {
+            0.05
+        }
+        fn predict(&self, _ir: &IrReading, cells: &[Vec2]) -> Vec<f64> {
+            vec![self.0; cells.len()]
+        }
+    }
+
+    #[test]
+    fn fuses_only_cells_near_the_path_and_is_deterministic() {
+        let arena = Arena::load("khepera-maze").unwrap();
+        let config = MapConfig {
+            iterations: 200,
+            pose: PoseSource::Truth,
+            ..Default::default()
+        };
+        let run_once = || {
+            let run = survey_online(
+                &arena,
+                &Constant(0.3),
+                &config,
+                &[Rule::Bayes { prior: 0.5 }],
+                true,
+                |_| {},
+            )
+            .unwrap();
+            let map = run.map(0);
+            (run, map)
+        };
+        let (run, map) = run_once();
+        assert_eq!(run.true_path.len(), 200);
+        assert_eq!(run.mean_pose_error_m, 0.0);
+        assert!(run.fused_cells > 200 * 200);
+        let spec = map.spec;
+        let mut touched = 0;
+        for (i, p) in map.data.iter().enumerate() {
+            if *p == 0.5 {
+                continue;
+            }
+            touched += 1;
+            assert!(*p <= 0.3 + 1e-12, "fused 0.3 at least once: at most 0.3");
+            let (c, r) = spec.col_row(i);
+            let near = run
+                .true_path
+                .iter()
+                .any(|q| (q.position() - spec.center(c, r)).norm() <= 0.05 + 1e-9);
+            assert!(near, "cell {c},{r} fused far from the path");
+        }
+        assert!(touched > 500, "{touched}");
+        let (_, again) = run_once();
+        assert_eq!(map.data, again.data, "same seed, same map");
+        assert!(!arena.disc_collides(run.true_path[199].position(), crate::robot::khepera::BODY_RADIUS));
+    }
+}

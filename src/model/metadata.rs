@@ -1,0 +1,140 @@
+//! `metadata.json` of a model folder: what the network is (architecture,
+//! inputs), what it was trained on and how, and the hashes that tie the
+//! file to its weights.
+
+use super::evaluate::Report;
+use super::features::FeatureLayout;
+use super::network;
+use super::outcome::{DatasetInfo, TrainOutcome};
+use super::settings::{ReferenceConfig, TrainConfig, MAX_HIDDEN};
+use serde::{Deserialize, Serialize};
+
+/// File names inside a model folder.
+pub const MODEL_FILE: &str = "model.bpk";
+pub const METADATA_FILE: &str = "metadata.json";
+pub const CURVE_CSV: &str = "curve.csv";
+pub const CURVE_PNG: &str = "curve.png";
+
+/// Version of `metadata.json` (2: hidden layers, input scaling, evaluation scores).
+pub const METADATA_VERSION: u32 = 2;
+
+/// `metadata.json` of a model folder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ModelMetadata {
+    pub format_version: u32,
+    pub architecture: String,
+    /// Units of each hidden layer (`[10]`: the paper's 12-10-1); checked
+    /// against the architecture and the model file's weights on load.
+    pub hidden_layers: Vec<usize>,
+    /// A reference learner ([`reference`]): for comparison only, never for mapping.
+    #[serde(default)]
+    pub reference: bool,
+    /// The reference run's own settings (batch, Adam steps, …).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference_training: Option<ReferenceConfig>,
+    /// The inputs (names, scalings, R, cell size); checked on load.
+    pub layout: FeatureLayout,
+    pub model_file: String,
+    /// SHA-256 of `model_file`; checked on load.
+    pub model_sha256: String,
+    /// [`layout_sha256`] of `model_sha256`, `layout` and `hidden_layers`:
+    /// ties the inputs (R, cell size, input scaling) and the architecture to
+    /// the weights, so a layout edited after training (say, R) is refused.
+    pub layout_sha256: String,
+    /// The training settings (learning rate, momentum, block D, target, seed, …;
+    /// for a reference, those its run shares with online training).
+    #[serde(flatten)]
+    pub training: TrainConfig,
+    pub steps: usize,
+    pub final_block_mse: f64,
+    pub reached_target: bool,
+    /// Validation MSE (= Brier score), None when nothing was held out.
+    pub validation_mse: Option<f64>,
+    /// Scores on the held-out points ([`evaluate`]).
+    pub validation: Option<Report>,
+    pub validation_points: Vec<usize>,
+    pub dataset: DatasetInfo,
+}
+
+impl ModelMetadata {
+    /// The metadata of a finished run whose model file hashes to `model_sha256`.
+    pub fn new(o: &TrainOutcome, model_sha256: String) -> Self {
+        ModelMetadata {
+            format_version: METADATA_VERSION,
+            architecture: network::architecture(&o.hidden_layers),
+            hidden_layers: o.hidden_layers.clone(),
+            reference: o.reference.is_some(),
+            reference_training: o.reference.clone(),
+            layout: FeatureLayout::for_spec(&o.config.spec, o.config.scaling),
+            layout_sha256: layout_sha256(
+                &model_sha256,
+                &FeatureLayout::for_spec(&o.config.spec, o.config.scaling),
+                &o.hidden_layers,
+            ),
+            model_file: MODEL_FILE.into(),
+            model_sha256,
+            training: o.config.clone(),
+            steps: o.steps,
+            final_block_mse: o.final_block_mse,
+            reached_target: o.reached_target,
+            validation_mse: o.validation.as_ref().map(|v| v.overall.mse),
+            validation: o.validation.clone(),
+            validation_points: o.validation_points.clone(),
+            dataset: o.dataset.clone(),
+        }
+    }
+
+    /// Units of each hidden layer.
+    pub fn hidden_layers(&self) -> Vec<usize> {
+        self.hidden_layers.clone()
+    }
+
+    /// Checks that the metadata is self-consistent and that this build
+    /// computes its inputs; the message names the first problem.
+    pub fn check(&self) -> std::result::Result<(), String> {
+        self.layout.check()?;
+        if self.layout.spec() != self.training.spec {
+            return Err("`layout` and `spec` give different local maps (R or cell size)".into());
+        }
+        if self.layout.scaling != self.training.scaling {
+            return Err(format!(
+                "`layout.scaling` is {:?} but `scaling` is {:?}",
+                self.layout.scaling, self.training.scaling
+            ));
+        }
+        let h = &self.hidden_layers;
+        if h.is_empty() || h.len() > 8 || h.iter().any(|n| *n == 0 || *n > MAX_HIDDEN) {
+            return Err(format!(
+                "`hidden_layers` {h:?}: expected 1 to 8 layers of 1..={} units",
+                MAX_HIDDEN
+            ));
+        }
+        if !self.reference && h != &[self.training.hidden] {
+            return Err(format!(
+                "`hidden_layers` {h:?} disagrees with `hidden` = {}",
+                self.training.hidden
+            ));
+        }
+        if self.architecture != network::architecture(h) {
+            return Err(format!(
+                "`architecture` is `{}`, but `hidden_layers` {h:?} make `{}`",
+                self.architecture,
+                network::architecture(h)
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// SHA-256 of the weights' hash, the layout's JSON (which includes the
+/// input scaling) and the hidden layers' sizes, one per line: what
+/// `metadata.json` records as `layout_sha256`.
+pub fn layout_sha256(
+    model_sha256: &str,
+    layout: &FeatureLayout,
+    hidden_layers: &[usize],
+) -> String {
+    let json = serde_json::to_string(layout).unwrap_or_default();
+    let hidden = serde_json::to_string(hidden_layers).unwrap_or_default();
+    crate::support::io::sha256_hex(format!("{model_sha256}\n{json}\n{hidden}").as_bytes())
+}

@@ -1,0 +1,584 @@
+//! The ROS `map_server` file format (`map.yaml` + PGM, and PNG images from
+//! other tools): reading maps with every size checked before decoding, and
+//! writing them as nav2/RViz read them, beside a full-precision CSV.
+
+use crate::support::error::{Error, Result};
+use crate::support::io;
+use crate::support::limits;
+use crate::world::geometry::Vec2;
+use crate::world::grid::{Grid, GridSpec, ProbabilityGrid};
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// How a `map.yaml` image is turned into probabilities (ROS `mode`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MapMode {
+    /// Occupied → 1, free → 0, between the thresholds → 1/2 (unknown).
+    Trinary,
+    /// Occupancy p = (255 − v)/255 (or v/255 with `negate: 1`) kept as is.
+    Scale,
+    /// Pixel value is the occupancy in percent; values above 100 are unknown (1/2).
+    Raw,
+}
+
+/// The `map.yaml` of ROS `map_server`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MapYaml {
+    pub image: String,
+    pub resolution: f64,
+    pub origin: [f64; 3],
+    #[serde(default)]
+    pub negate: u8,
+    #[serde(default = "default_occupied")]
+    pub occupied_thresh: f64,
+    #[serde(default = "default_free")]
+    pub free_thresh: f64,
+    #[serde(default = "default_mode")]
+    pub mode: MapMode,
+}
+
+fn default_occupied() -> f64 {
+    0.65
+}
+fn default_free() -> f64 {
+    0.196
+}
+fn default_mode() -> MapMode {
+    MapMode::Trinary
+}
+
+/// A map read from disk: probabilities plus the thresholds the file declared.
+#[derive(Clone, Debug)]
+pub struct LoadedMap {
+    pub grid: ProbabilityGrid,
+    pub occupied_thresh: f64,
+    pub free_thresh: f64,
+}
+
+/// Parses the flat `key: value` YAML that map_server writes (and the common
+/// flow-list `origin: [x, y, yaw]`), naming the line of any error. A key
+/// given twice is refused; `resolution` must be in
+/// [`limits::RESOLUTION_M`] and the origin within
+/// [`limits::MAX_COORDINATE_M`].
+pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
+    let mut image = None;
+    let mut resolution = None;
+    let mut origin = None;
+    let mut negate = 0u8;
+    let mut occupied = default_occupied();
+    let mut free = default_free();
+    let mut mode = default_mode();
+    let mut seen: Vec<(String, usize)> = Vec::new();
+    for (n, raw) in text.lines().enumerate() {
+        let line = raw.split('#').next().unwrap_or("").trim();
+        if line.is_empty() || line == "---" {
+            continue;
+        }
+        let err = |what: &str| Error::format(path, format!("line {}: {what}", n + 1));
+        let (key, value) = line
+            .split_once(':')
+            .ok_or_else(|| err("expected `key: value`"))?;
+        let key = key.trim();
+        if let Some((_, first)) = seen.iter().find(|(k, _)| k == key) {
+            return Err(err(&format!(
+                "`{key}` is given twice (first on line {first})"
+            )));
+        }
+        seen.push((key.to_string(), n + 1));
+        let value = value.trim().trim_matches('"').trim_matches('\'');
+        let number = |v: &str| -> Result<f64> {
+            v.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| err(&format!("`{key}` expects a finite number, got `{v}`")))
+        };
+        match key {
+            "image" => image = Some(value.to_string()),
+            "resolution" => {
+                resolution = Some(
+                    limits::check_resolution("resolution", number(value)?)
+                        .map_err(|e| err(&e.to_string()))?,
+                )
+            }
+            "origin" => {
+                let inner = value
+                    .strip_prefix('[')
+                    .and_then(|v| v.strip_suffix(']'))
+                    .ok_or_else(|| err("`origin` expects [x, y, yaw]"))?;
+                let parts: Vec<&str> = inner.split(',').collect();
+                if parts.len() != 3 {
+                    return Err(err("`origin` expects three numbers [x, y, yaw]"));
+                }
+                let coord = |v: &str| {
+                    limits::check_coordinate("origin", number(v)?).map_err(|e| err(&e.to_string()))
+                };
+                origin = Some([coord(parts[0])?, coord(parts[1])?, number(parts[2])?]);
+            }
+            "negate" => {
+                negate = match value {
+                    "0" | "false" => 0,
+                    "1" | "true" => 1,
+                    _ => return Err(err("`negate` expects 0 or 1")),
+                }
+            }
+            "occupied_thresh" => occupied = number(value)?,
+            "free_thresh" => free = number(value)?,
+            "mode" => {
+                mode = match value {
+                    "trinary" => MapMode::Trinary,
+                    "scale" => MapMode::Scale,
+                    "raw" => MapMode::Raw,
+                    _ => return Err(err("`mode` expects trinary, scale or raw")),
+                }
+            }
+            _ => {} // other keys (e.g. nav2's) are ignored, as map_server does
+        }
+    }
+    let image = image.ok_or_else(|| Error::format(path, "missing `image`"))?;
+    if image.is_empty() {
+        return Err(Error::format(
+            path,
+            "`image` is empty, expected a file name",
+        ));
+    }
+    let resolution = resolution.ok_or_else(|| Error::format(path, "missing `resolution`"))?;
+    let origin = origin.ok_or_else(|| Error::format(path, "missing `origin`"))?;
+    if !(0.0..=1.0).contains(&free) || !(0.0..=1.0).contains(&occupied) || free > occupied {
+        return Err(Error::format(
+            path,
+            format!("thresholds must satisfy 0 <= free_thresh <= occupied_thresh <= 1, got free_thresh {free}, occupied_thresh {occupied}"),
+        ));
+    }
+    Ok(MapYaml {
+        image,
+        resolution,
+        origin,
+        negate,
+        occupied_thresh: occupied,
+        free_thresh: free,
+        mode,
+    })
+}
+
+/// A decoded grey image: width, height, pixels row 0 at the top, max value.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GreyImage {
+    pub width: usize,
+    pub height: usize,
+    pub max: u32,
+    pub pixels: Vec<u32>,
+}
+
+/// Decodes a binary (P5) or ASCII (P2) PGM, or a PNG (converted to grey),
+/// read from `path`. The size is checked against the grid-cell limit from
+/// the header, before any pixel is decoded.
+pub fn decode_image(path: &Path, bytes: &[u8]) -> Result<GreyImage> {
+    if bytes.starts_with(b"P5") || bytes.starts_with(b"P2") {
+        return decode_pgm(path, bytes);
+    }
+    decode_png(path, bytes)
+}
+
+fn decode_png(path: &Path, bytes: &[u8]) -> Result<GreyImage> {
+    let bad = |e: image::ImageError| Error::format(path, format!("not a PGM or PNG image: {e}"));
+    let reader = || {
+        image::io::Reader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| Error::io(path, e))
+    };
+    let (w, h) = reader()?.into_dimensions().map_err(bad)?;
+    let what = format!("{}: image", path.display());
+    limits::current().grid(&what, u64::from(w), u64::from(h))?;
+    let mut r = reader()?;
+    let mut caps = image::io::Limits::default();
+    // At most 8 bytes per pixel (16-bit RGBA) plus the grey copy.
+    caps.max_alloc = Some(u64::from(w) * u64::from(h) * 10 + (1 << 20));
+    r.limits(caps);
+    let img = r.decode().map_err(bad)?.into_luma8();
+    Ok(GreyImage {
+        width: img.width() as usize,
+        height: img.height() as usize,
+        max: 255,
+        pixels: img.into_raw().into_iter().map(u32::from).collect(),
+    })
+}
+
+/// Skips whitespace and `#` comments from `pos`; returns the new position
+/// and whether any whitespace or comment was skipped.
+fn skip_pgm_space(bytes: &[u8], mut pos: usize) -> (usize, bool) {
+    let start = pos;
+    loop {
+        while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
+            pos += 1;
+        }
+        if pos < bytes.len() && bytes[pos] == b'#' {
+            while pos < bytes.len() && bytes[pos] != b'\n' {
+                pos += 1;
+            }
+        } else {
+            return (pos, pos > start);
+        }
+    }
+}
+
+/// A PGM: header `P5|P2 width height maxval` (whitespace-separated, `#`
+/// comments allowed), maxval 1..=65535, then exactly width × height pixels
+/// (binary: one byte each, two big-endian bytes for maxval > 255, after a
+/// single whitespace; ASCII: decimal numbers). Trailing data is refused.
+fn decode_pgm(path: &Path, bytes: &[u8]) -> Result<GreyImage> {
+    let binary = bytes.starts_with(b"P5");
+    let header_err = |what: &str| Error::format(path, format!("PGM header: {what}"));
+    let mut pos = 2;
+    let mut fields = [0u64; 3];
+    for (field, name) in fields.iter_mut().zip(["width", "height", "maxval"]) {
+        let (next, spaced) = skip_pgm_space(bytes, pos);
+        pos = next;
+        let start = pos;
+        while pos < bytes.len() && bytes[pos].is_ascii_digit() {
+            pos += 1;
+        }
+        if !spaced || start == pos {
+            return Err(header_err(&format!("expected whitespace and a {name}")));
+        }
+        *field = std::str::from_utf8(&bytes[start..pos])
+            .ok()
+            .and_then(|s| s.parse().ok())
+            .ok_or_else(|| header_err(&format!("{name} is not a number below 2^64")))?;
+    }
+    let [width, height, max] = fields;
+    if !(1..=65535).contains(&max) {
+        return Err(header_err(&format!("maxval {max}, expected 1..=65535")));
+    }
+    let what = format!("{}: PGM image", path.display());
+    let n = limits::current().grid(&what, width, height)?;
+    let pixels: Vec<u32> =
+        if binary {
+            if !bytes.get(pos).is_some_and(|b| b.is_ascii_whitespace()) {
+                return Err(header_err("expected one whitespace byte after maxval"));
+            }
+            let data = &bytes[pos + 1..];
+            let per = if max > 255 { 2 } else { 1 };
+            let expected = n * per; // n is limited, so this cannot overflow
+            if data.len() != expected {
+                return Err(Error::format(
+                    path,
+                    format!(
+                    "PGM data: expected {expected} bytes for {width} × {height} pixels, found {}{}",
+                    data.len(),
+                    if data.len() > expected { " (trailing bytes)" } else { " (truncated)" }
+                ),
+                ));
+            }
+            if per == 1 {
+                data.iter().map(|&b| u32::from(b)).collect()
+            } else {
+                data.chunks(2)
+                    .map(|c| u32::from(c[0]) << 8 | u32::from(c[1]))
+                    .collect()
+            }
+        } else {
+            let text = std::str::from_utf8(&bytes[pos..])
+                .map_err(|_| Error::format(path, "ASCII PGM is not text"))?;
+            let mut v = Vec::with_capacity(n.min(text.len() / 2 + 1));
+            for t in text.split_ascii_whitespace() {
+                if v.len() == n {
+                    return Err(Error::format(
+                        path,
+                        format!("ASCII PGM: more than {width} × {height} pixels (trailing data)"),
+                    ));
+                }
+                v.push(t.parse::<u32>().map_err(|_| {
+                    Error::format(
+                        path,
+                        format!("ASCII PGM: pixel `{t}` is not a non-negative integer"),
+                    )
+                })?);
+            }
+            if v.len() < n {
+                return Err(Error::format(
+                    path,
+                    format!(
+                        "ASCII PGM data truncated: {} of {width} × {height} pixels",
+                        v.len()
+                    ),
+                ));
+            }
+            v
+        };
+    if let Some(p) = pixels.iter().find(|&&p| u64::from(p) > max) {
+        return Err(Error::format(
+            path,
+            format!("PGM pixel {p} above maxval {max}"),
+        ));
+    }
+    Ok(GreyImage {
+        width: width as usize,
+        height: height as usize,
+        max: max as u32,
+        pixels,
+    })
+}
+
+/// Loads a ROS map (`map.yaml` and the image it names, relative to the YAML's
+/// folder) into probabilities, following map_server's interpretation.
+pub fn load_map(yaml_path: &Path) -> Result<LoadedMap> {
+    let text = io::read_string(yaml_path)?;
+    let meta = parse_map_yaml(yaml_path, &text)?;
+    let image_path: PathBuf = {
+        let p = Path::new(&meta.image);
+        if p.is_absolute() {
+            p.to_path_buf()
+        } else {
+            yaml_path.parent().unwrap_or(Path::new(".")).join(p)
+        }
+    };
+    if !image_path.exists() {
+        return Err(Error::format(
+            yaml_path,
+            format!(
+                "`image` points to {}, which does not exist",
+                image_path.display()
+            ),
+        ));
+    }
+    let img = decode_image(&image_path, &io::read_bytes(&image_path)?)?;
+    let spec = GridSpec::checked(
+        &image_path.display().to_string(),
+        img.width as u64,
+        img.height as u64,
+        meta.resolution,
+        Vec2::new(meta.origin[0], meta.origin[1]),
+    )?;
+    let mut grid = Grid::filled(spec, 0.5);
+    for row in 0..spec.height {
+        for col in 0..spec.width {
+            let v = img.pixels[spec.index(col, spec.image_row(row))];
+            let frac = f64::from(v) / f64::from(img.max);
+            let p = if meta.negate == 1 { frac } else { 1.0 - frac };
+            let value = match meta.mode {
+                MapMode::Scale => p,
+                MapMode::Trinary => {
+                    if p > meta.occupied_thresh {
+                        1.0
+                    } else if p < meta.free_thresh {
+                        0.0
+                    } else {
+                        0.5
+                    }
+                }
+                MapMode::Raw => {
+                    if v <= 100 {
+                        f64::from(v) / 100.0
+                    } else {
+                        0.5
+                    }
+                }
+            };
+            grid.data[spec.index(col, row)] = value;
+        }
+    }
+    Ok(LoadedMap {
+        grid,
+        occupied_thresh: meta.occupied_thresh,
+        free_thresh: meta.free_thresh,
+    })
+}
+
+/// The 8-bit grey level ROS uses for probability `p`: round(255·(1 − p)).
+/// NaN is written as unknown (1/2).
+pub fn pixel_of(p: f64) -> u8 {
+    let p = if p.is_nan() { 0.5 } else { p.clamp(0.0, 1.0) };
+    (255.0 * (1.0 - p)).round() as u8
+}
+
+/// Writes `<dir>/<stem>.pgm` and `<dir>/<stem>.yaml` (mode: scale), atomically.
+pub fn save_map(grid: &ProbabilityGrid, dir: &Path, stem: &str) -> Result<()> {
+    let spec = grid.spec;
+    let mut pgm = format!(
+        "P5\n# irmodel occupancy map\n{} {}\n255\n",
+        spec.width, spec.height
+    )
+    .into_bytes();
+    for img_row in 0..spec.height {
+        let row = spec.image_row(img_row);
+        for col in 0..spec.width {
+            pgm.push(pixel_of(grid.data[spec.index(col, row)]));
+        }
+    }
+    io::write_atomic(&dir.join(format!("{stem}.pgm")), &pgm)?;
+    let yaml = format!(
+        "image: {stem}.pgm\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n",
+        spec.resolution, spec.origin.x, spec.origin.y
+    );
+    io::write_string(&dir.join(format!("{stem}.yaml")), &yaml)
+}
+
+/// The probabilities as CSV at full precision: one line per grid row, top row first.
+pub fn to_csv(grid: &ProbabilityGrid) -> String {
+    let spec = grid.spec;
+    let mut out = String::with_capacity(spec.len() * 20);
+    for img_row in 0..spec.height {
+        let row = spec.image_row(img_row);
+        let line: Vec<String> = (0..spec.width)
+            .map(|col| format!("{}", grid.data[spec.index(col, row)]))
+            .collect();
+        out.push_str(&line.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// A map as `dir/<stem>.pgm` + `.yaml` (ROS, [`save_map`]) and `.csv`
+/// (full precision, [`to_csv`]).
+pub fn save_map_files(grid: &ProbabilityGrid, dir: &Path, stem: &str) -> Result<()> {
+    save_map(grid, dir, stem)?;
+    io::write_string(&dir.join(format!("{stem}.csv")), &to_csv(grid))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec() -> GridSpec {
+        GridSpec {
+            width: 4,
+            height: 3,
+            resolution: 0.5,
+            origin: Vec2::new(-1.0, 2.0),
+        }
+    }
+
+    #[test]
+    fn save_and_load_round_trip_scale() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut g = Grid::filled(spec(), 0.5);
+        g.data[0] = 0.0;
+        g.data[5] = 1.0;
+        g.data[11] = 0.3;
+        save_map(&g, dir.path(), "map").unwrap();
+        let back = load_map(&dir.path().join("map.yaml")).unwrap();
+        assert_eq!(back.grid.spec, g.spec);
+        for (a, b) in g.data.iter().zip(&back.grid.data) {
+            assert!((a - b).abs() <= 0.5 / 255.0 + 1e-12);
+        }
+        // Row 0 of the image is the top grid row.
+        let bytes = std::fs::read(dir.path().join("map.pgm")).unwrap();
+        let data = &bytes[bytes.len() - 12..];
+        assert_eq!(data[8], 255); // grid (0,0) is the bottom-left pixel, P=0 -> white
+    }
+
+    #[test]
+    fn trinary_ascii_pgm_from_another_tool() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("m.pgm"), "P2\n# c\n3 1\n255\n0 205 254\n").unwrap();
+        std::fs::write(
+            dir.path().join("m.yaml"),
+            "image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n",
+        )
+        .unwrap();
+        let m = load_map(&dir.path().join("m.yaml")).unwrap();
+        assert_eq!(m.grid.data, vec![1.0, 0.5, 0.0]);
+    }
+
+    #[test]
+    fn pgm_headers_data_length_and_png_size_are_checked() {
+        let p = Path::new("m.pgm");
+        let pgm = |head: &str, data: &[u8]| {
+            let mut b = head.as_bytes().to_vec();
+            b.extend_from_slice(data);
+            decode_image(p, &b).map_err(|e| e.to_string())
+        };
+        // Overflowing or huge width × height: refused from the header.
+        for head in [
+            "P5\n4294967296 4294967296\n255\n",
+            "P5\n3 6148914691236517206\n255\n",
+            "P5\n9223372036854775808 1\n65535\n",
+            "P2\n99999999999999999999 1\n255\n",
+        ] {
+            let e = pgm(head, &[0; 12]).unwrap_err();
+            assert!(e.contains("m.pgm") && !e.contains('\n'), "{e}");
+        }
+        assert!(pgm("P5\n4294967296 4294967296\n255\n", &[])
+            .unwrap_err()
+            .contains("IRMODEL_MAX_GRID_CELLS"));
+        // Exact data length: trailing bytes and truncation are refused.
+        assert_eq!(
+            pgm("P5\n2 2\n255\n", &[0, 1, 2, 3]).unwrap().pixels,
+            [0, 1, 2, 3]
+        );
+        assert!(pgm("P5\n2 2\n255\n", &[0; 5])
+            .unwrap_err()
+            .contains("trailing"));
+        assert!(pgm("P5\n2 2\n255\n", &[0; 3])
+            .unwrap_err()
+            .contains("truncated"));
+        assert!(pgm("P5\n1 1\n65535\n", &[1, 2]).unwrap().pixels == [258]);
+        assert!(pgm("P2\n2 1\n9\n1 2 3\n", &[])
+            .unwrap_err()
+            .contains("trailing"));
+        assert!(pgm("P2\n2 1\n9\n1 2\n", &[]).is_ok());
+        // maxval 1..=65535, pixels within it, whitespace between tokens.
+        assert!(pgm("P5\n1 1\n0\n", &[0]).unwrap_err().contains("maxval"));
+        assert!(pgm("P5\n1 1\n65536\n", &[0, 0])
+            .unwrap_err()
+            .contains("maxval"));
+        assert!(pgm("P2\n1 1\n9\n10\n", &[])
+            .unwrap_err()
+            .contains("above maxval"));
+        assert!(pgm("P52 2\n255\n", &[0; 4]).is_err());
+        // A PNG's size is read before it is decoded.
+        let mut png = Vec::new();
+        image::GrayImage::new(300, 200)
+            .write_to(
+                &mut std::io::Cursor::new(&mut png),
+                image::ImageOutputFormat::Png,
+            )
+            .unwrap();
+        assert_eq!(decode_image(p, &png).unwrap().pixels.len(), 60_000);
+        let tiny = limits::Limits {
+            grid_cells: 1000,
+            ..Default::default()
+        };
+        assert!(tiny.grid("image", 300, 200).is_err());
+    }
+
+    #[test]
+    fn yaml_duplicates_resolution_and_origin_are_checked() {
+        let p = Path::new("m.yaml");
+        let ok = "image: m.pgm\nresolution: 0.05\norigin: [0.0, 0.0, 0.0]\n";
+        assert!(parse_map_yaml(p, ok).is_ok());
+        let e = parse_map_yaml(p, &format!("{ok}resolution: 0.1\n"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("line 4") && e.contains("twice") && e.contains("line 2"),
+            "{e}"
+        );
+        for bad in ["0", "-0.05", "1e300", "1e-300", "nan", "inf"] {
+            let text = ok.replace("0.05", bad);
+            let e = parse_map_yaml(p, &text).unwrap_err().to_string();
+            assert!(
+                e.contains("resolution") && e.contains("line 2"),
+                "{bad}: {e}"
+            );
+        }
+        let e = parse_map_yaml(p, &ok.replace("[0.0, 0.0", "[1e300, 0.0")).unwrap_err();
+        assert!(e.to_string().contains("origin"), "{e}");
+        let e = parse_map_yaml(p, &ok.replace("m.pgm", "")).unwrap_err();
+        assert!(e.to_string().contains("image"), "{e}");
+    }
+
+    #[test]
+    fn missing_image_and_bad_yaml_are_clear_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let y = dir.path().join("m.yaml");
+        std::fs::write(&y, "image: nope.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n").unwrap();
+        let e = load_map(&y).unwrap_err().to_string();
+        assert!(e.contains("does not exist"), "{e}");
+        std::fs::write(&y, "image: nope.pgm\nresolution: abc\norigin: [0, 0, 0]\n").unwrap();
+        let e = load_map(&y).unwrap_err().to_string();
+        assert!(e.contains("line 2"), "{e}");
+    }
+}
