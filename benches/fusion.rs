@@ -10,7 +10,7 @@ use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use irmodel::fusion::dempster::DempsterGrid;
 use irmodel::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
 use irmodel::fusion::pinfo::ALL_RULES;
-use irmodel::fusion::{EvidenceGrid, OnlineFusion, Rule};
+use irmodel::fusion::{EvidenceGrid, OnlineFusion, Prior, Rule};
 
 const CELLS: usize = 100_000;
 const READINGS_PER_CELL: usize = 4;
@@ -76,6 +76,19 @@ fn evidence(c: &mut Criterion) {
         group.bench_function(format!("read/{name}"), |b| {
             b.iter(|| black_box(grid.probabilities()))
         });
+        // the same loop with prior-corrected evidence (π = 0.116, the
+        // default model's base rate): one subtraction more per reading
+        let model = Prior::of_base_rate(0.116).unwrap();
+        group.throughput(Throughput::Elements(CELLS as u64));
+        group.bench_function(format!("accumulate_then_read/{name}, model prior"), |b| {
+            b.iter(|| {
+                let mut grid = EvidenceGrid::with_prior(rule, model, CELLS, None);
+                for &(i, p) in &stream {
+                    grid.fuse(i, p);
+                }
+                black_box(grid.probabilities())
+            })
+        });
     }
     group.finish();
 }
@@ -120,13 +133,17 @@ fn online(c: &mut Criterion) {
         .unwrap();
     let mut group = c.benchmark_group("online");
     group.throughput(Throughput::Elements((stream.len() * rules.len()) as u64));
-    group.bench_function(format!("update/{} rules", rules.len()), |b| {
-        b.iter(|| {
-            let mut f = OnlineFusion::new(&rules, CELLS, None);
-            f.update(&cells, &p);
-            black_box(f.counters().updates(0))
-        })
-    });
+    let model = Prior::of_base_rate(0.116).unwrap();
+    for (label, prior) in [("paper prior", Prior::PAPER), ("model prior", model)] {
+        let schemes: Vec<(Rule, Prior)> = rules.iter().map(|&r| (r, prior)).collect();
+        group.bench_function(format!("update/{} rules, {label}", rules.len()), |b| {
+            b.iter(|| {
+                let mut f = OnlineFusion::new(&schemes, CELLS, None);
+                f.update(&cells, &p);
+                black_box(f.counters().updates(0))
+            })
+        });
+    }
     group.finish();
 }
 

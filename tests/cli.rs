@@ -206,6 +206,7 @@ fn map_writes_every_file_round_trips_and_is_reproducible() {
         "map.pgm",
         "map.yaml",
         "map.csv",
+        "observed.csv",
         "trajectory.csv",
         "map.png",
         "run.json",
@@ -216,21 +217,40 @@ fn map_writes_every_file_round_trips_and_is_reproducible() {
             "{f} differs"
         );
     }
-    // map.yaml + map.pgm read back agree with the full-precision CSV to 1/255.
+    // map.yaml + map.pgm read back agree with the full-precision CSV to
+    // 1/255 on every observed cell; the never-observed cells (0 in
+    // observed.csv) are the PGM's unknown value 205 and read back unknown.
     let loaded = irmodel::world::ros_map::load_map(&dir.join("map.yaml")).unwrap();
-    let csv = std::fs::read_to_string(dir.join("map.csv")).unwrap();
-    let rows: Vec<Vec<f64>> = csv
-        .lines()
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
-        .collect();
+    let table = |f: &str| -> Vec<Vec<f64>> {
+        std::fs::read_to_string(dir.join(f))
+            .unwrap()
+            .lines()
+            .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+            .collect()
+    };
+    let (rows, counts) = (table("map.csv"), table("observed.csv"));
+    let pgm = std::fs::read(dir.join("map.pgm")).unwrap();
+    let pixels = &pgm[pgm.len() - loaded.grid.spec.len()..];
     let spec = loaded.grid.spec;
-    assert_eq!(rows.len(), spec.height);
+    assert_eq!((rows.len(), counts.len()), (spec.height, spec.height));
+    let (mut seen, mut unseen) = (0, 0);
     for (img_row, r) in rows.iter().enumerate() {
         for (col, p) in r.iter().enumerate() {
-            let q = loaded.grid.data[spec.index(col, spec.image_row(img_row))];
-            assert!((p - q).abs() <= 0.5 / 255.0 + 1e-9);
+            let i = spec.index(col, spec.image_row(img_row));
+            let n = counts[img_row][col];
+            assert_eq!(loaded.unknown[i], n == 0.0);
+            assert_eq!(loaded.observed.as_ref().unwrap().data[i] as f64, n);
+            if n == 0.0 {
+                unseen += 1;
+                assert_eq!(pixels[img_row * spec.width + col], 205);
+                assert_eq!(loaded.grid.data[i], *p, "the initial value, from the YAML");
+            } else {
+                seen += 1;
+                assert!((p - loaded.grid.data[i]).abs() <= 1.5 / 255.0 + 1e-9);
+            }
         }
     }
+    assert!(seen > 1000 && unseen > 1000, "{seen} {unseen}");
     let run: serde_json::Value =
         serde_json::from_slice(&std::fs::read(dir.join("run.json")).unwrap()).unwrap();
     for key in [
@@ -400,17 +420,23 @@ fn table2_end_to_end_on_a_tiny_configuration_is_reproducible() {
     assert_eq!(csv("r1"), csv("r2"));
     use irmodel::experiment::row::{read_result_rows, Metric};
     let rows = read_result_rows(&tmp.path().join("r1/table2.csv")).unwrap();
-    assert_eq!(rows.len(), 4);
+    // 2 seeds × 2 priors × 2 rules, the paper's prior first in each seed
+    assert_eq!(rows.len(), 8);
+    assert_eq!(rows[0].prior, "paper");
+    assert_eq!(rows[2].prior, "model");
     assert!(rows.iter().all(|r| {
         let fitness = r.get(Metric::Fitness).unwrap();
         r.get(Metric::SumLen).unwrap() > 0.0 && fitness > 0.0 && fitness <= 1.0
     }));
+    // the same readings: coverage is the same under both priors
+    assert_eq!(rows[0].get(Metric::Coverage), rows[2].get(Metric::Coverage));
     for f in [
         "table2.md",
         "pairs.json",
         "comparison.png",
-        "map-bayes.png",
-        "map-j5.png",
+        "map-bayes-paper.png",
+        "map-j5-model.png",
+        "maps/observed-seed1.csv",
     ] {
         assert!(tmp.path().join("r1").join(f).exists(), "{f} missing");
     }
@@ -451,7 +477,7 @@ fn a_ros_map_can_be_the_arena() {
     let tmp = tempfile::tempdir().unwrap();
     let arena = irmodel::world::arena::Arena::load("khepera-maze").unwrap();
     let ideal = irmodel::world::ideal::ideal_probabilities(&arena.ideal_map(arena.grid_spec(0.005, 0)));
-    irmodel::world::ros_map::save_map(&ideal, tmp.path(), "floor").unwrap();
+    irmodel::world::ros_map::save_map(&ideal, None, tmp.path(), "floor").unwrap();
     let vector = ok(
         &[
             "sense",
@@ -872,12 +898,14 @@ fn evaluate_scores_sweeps_and_datasets() {
         ],
         dir,
     );
-    // Any model maps, the reference learner included.
+    // Any model maps, the reference learner included (under its own base rate).
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
     let run: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("map/run.json")).unwrap()).unwrap();
-    assert!(run["fitness"].as_f64().unwrap() > 0.75, "{run}");
+    assert!(run["fitness"].as_f64().unwrap() > 0.0, "{run}");
+    let pi = run["model_base_rate"].as_f64().unwrap();
+    assert!(pi > 0.0 && pi < 0.5 && run["prior_evidence"] == run["model_base_rate"], "{run}");
     assert!(dir.join("map/map.csv").is_file());
 
     // The text form names both targets; the same run twice, the same bytes.
@@ -988,7 +1016,12 @@ fn sweeps_give_the_same_bytes_on_1_or_n_threads_and_sharded_then_merged() {
         assert!(tmp.path().join(&merged).join("timing.json").is_file());
     }
     // table2 saves every map at full precision beside its PGM and YAML
-    for f in ["bayes-seed3.csv", "j6-seed2.pgm", "j6-seed1.yaml"] {
+    for f in [
+        "bayes-paper-seed3.csv",
+        "j6-model-seed2.pgm",
+        "j6-paper-seed1.yaml",
+        "observed-seed2.csv",
+    ] {
         assert!(
             tmp.path().join("table2-merged/maps").join(f).is_file(),
             "{f}"

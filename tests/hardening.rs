@@ -928,10 +928,10 @@ fn reruns_replace_the_folder_and_are_byte_identical() {
         )
     };
     t2("three.toml");
-    assert!(d.join("t2/map-j5.png").exists());
+    assert!(d.join("t2/map-j5-paper.png").exists());
     t2("two.toml");
     assert!(
-        !d.join("t2/map-j5.png").exists(),
+        !d.join("t2/map-j5-paper.png").exists(),
         "a stale map survived the rerun"
     );
     // map twice: every file but timing.json byte-identical.

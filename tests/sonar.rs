@@ -390,7 +390,14 @@ fn tiny_experiment_end_to_end_is_reproducible() {
         assert_eq!(routes.len(), if m.planned() { 3 } else { 0 }, "{m:?}");
     }
     let rows = &report.rows;
-    assert_eq!(rows.len(), 7);
+    // 7 methods under the paper's prior, then the 4 Bayes/PINFO ones under
+    // the model's, which for the sonar is 1/2 too: the same maps.
+    assert_eq!(rows.len(), 7 + 4);
+    for (a, b) in rows[3..7].iter().zip(&rows[7..]) {
+        assert_eq!((a.method.as_str(), a.prior.as_str()), (b.method.as_str(), "paper"));
+        assert_eq!(b.prior, "model");
+        assert_eq!(format!("{:?}", a.metrics), format!("{:?}", b.metrics));
+    }
     for (row, m) in rows.iter().zip(Method::ALL) {
         assert_eq!(row.method, m.name());
         assert_eq!(row.get(Metric::SumLen).is_some(), m.planned());

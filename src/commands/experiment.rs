@@ -1,4 +1,4 @@
-//! `irmodel experiment table1|table2|frontier|regimes|merge`: runs an
+//! `irmodel experiment table1|table2|frontier|regimes|persistence|merge`: runs an
 //! experiment into `--out` (staged, swapped in as a whole) and prints its
 //! summary. What each experiment runs and writes is the library's
 //! ([`crate::experiment`]); this file parses, calls and prints.
@@ -22,6 +22,8 @@ pub enum ExperimentCommand {
     Frontier(SweepArgs),
     /// Bayes, J2, J5, J6 paired under calibration × iterations (× slip) regimes.
     Regimes(SweepArgs),
+    /// Wall recall, free accuracy and fitness against iterations (250 … 16 000), each rule under the paper's and the model's prior.
+    Persistence(SweepArgs),
     /// Merge the shards (`--shard I/N` runs) in an output folder into its tables.
     Merge(MergeArgs),
 }
@@ -76,6 +78,7 @@ pub fn run(cmd: &ExperimentCommand) -> Result<()> {
         ExperimentCommand::Table2(a) => sweep("table2", a),
         ExperimentCommand::Frontier(a) => sweep("frontier", a),
         ExperimentCommand::Regimes(a) => sweep("regimes", a),
+        ExperimentCommand::Persistence(a) => sweep("persistence", a),
         ExperimentCommand::Merge(a) => run_merge(a),
     }
 }

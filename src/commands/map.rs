@@ -1,10 +1,12 @@
 //! `irmodel map`: explore, sense, predict, fuse (the paper's Fig. 17);
-//! writes `map.pgm`/`map.yaml` (ROS map_server), `map.csv`, `map.png`,
+//! writes `map.pgm`/`map.yaml` (ROS map_server; never-observed cells
+//! unknown), `map.csv`, `observed.csv` (readings per cell), `map.png`,
 //! `trajectory.csv`, `run.json` and `timing.json`.
 
 use super::{model_dir, model_or_default};
 use crate::world::arena::Arena;
-use crate::support::error::Result;
+use crate::fusion::PriorChoice;
+use crate::support::error::{Error, Result};
 use crate::fusion::Rule;
 use crate::world::geometry::Vec2;
 use crate::robot::khepera::Pose;
@@ -65,6 +67,11 @@ pub struct MapArgs {
     /// Fusion rule: bayes, j1–j6, pow:Q, tbayes:W.
     #[arg(long, default_value = "j5")]
     pub fusion: String,
+    /// The prior readings are fused under: `model` (the model's base rate π:
+    /// a reading adds D(p) − D(π), never-observed cells hold π), `paper`
+    /// (1/2, the paper's fusion) or a probability P.
+    #[arg(long, default_value = "model")]
+    pub prior: String,
     /// Arena to explore (built-in name, arena .toml, or a ROS map .yaml).
     #[arg(long, default_value = "khepera-maze")]
     pub arena: String,
@@ -98,6 +105,18 @@ pub fn run(a: &MapArgs) -> Result<()> {
     let config = a.map.config();
     config.validate().map_err(|e| e.for_flags(&FLAGS))?;
     let rule = Rule::parse(&a.fusion)?;
+    let choice: PriorChoice = a
+        .prior
+        .parse()
+        .map_err(|e| Error::invalid(format!("--prior: {e}")))?;
+    crate::experiment::check_own_priors(&[rule], &[choice])
+        .map_err(|_| {
+            Error::invalid(format!(
+                "--prior {} with --fusion {}: a prior given twice (use --fusion bayes --prior P, or --prior paper)",
+                choice.label(),
+                rule.name()
+            ))
+        })?;
     let arena = Arena::load(&a.arena)?;
     let profile_sha256 = config.profile()?.hash();
     arena.checked_grid_spec("resolution", config.resolution, config.margin_cells)?;
@@ -114,21 +133,41 @@ pub fn run(a: &MapArgs) -> Result<()> {
     )?;
     let staged = StagedDir::new(&a.out)?;
     let model = model_or_default(a.model.as_deref())?;
+    let base_rate = crate::mapping::InverseModel::base_rate(&model);
+    let prior = choice.resolve(base_rate).map_err(|e| {
+        Error::invalid(format!(
+            "--prior {}: {}: {e}",
+            choice.label(),
+            model_dir(a.model.as_deref()).display()
+        ))
+    })?;
     // Fused online (one evidence grid): memory does not grow with the iterations.
     crate::mapping::reach::check_local_size(&config, model.spec().radius_m)?;
     let bar = super::Bar::new();
     bar.start(config.iterations as u64, &format!("map {}", rule.name()));
     let t0 = std::time::Instant::now();
-    let survey =
-        crate::mapping::survey::survey_online(&arena, &model, &config, &[rule], true, |_| bar.advance(1))?;
+    let survey = crate::mapping::survey::survey_online(
+        &arena,
+        &model,
+        &config,
+        &[(rule, prior)],
+        true,
+        |_, _| bar.advance(1),
+    )?;
     let map = survey.map(0);
+    let observed = survey.observed();
     let seconds = t0.elapsed().as_secs_f64();
     bar.finish();
     let ideal = arena.ideal_map(map.spec);
     let scores = crate::evaluation::metrics::score_with_reference(&map, &ideal)?;
+    let diagnostics =
+        crate::evaluation::diagnostics::diagnose(&map, &ideal, survey.fusion.counters(), &[])?;
     let out = staged.path();
-    crate::world::ros_map::save_map(&map, out, "map")?;
-    crate::support::io::write_string(&out.join("map.csv"), &crate::world::ros_map::to_csv(&map))?;
+    crate::world::ros_map::save_map_files(&map, &observed, "observed.csv", out, "map")?;
+    crate::support::io::write_string(
+        &out.join("observed.csv"),
+        &crate::world::ros_map::counts_csv(&observed),
+    )?;
     crate::support::io::write_string(
         &out.join("trajectory.csv"),
         &crate::mapping::survey::trajectory_csv(&survey.true_path, &survey.estimated_path),
@@ -158,6 +197,10 @@ pub fn run(a: &MapArgs) -> Result<()> {
     crate::plot::map::plot_map(&map, Some(&arena), &title, &overlays, &out.join("map.png"))?;
     let run = serde_json::json!({
         "fusion": rule.name(),
+        "prior": choice.label(),
+        "prior_evidence": prior.evidence,
+        "prior_initial": prior.initial,
+        "model_base_rate": base_rate,
         "arena": a.arena,
         "model": model_dir(a.model.as_deref()),
         "model_sha256": model.model_hash(),
@@ -170,6 +213,9 @@ pub fn run(a: &MapArgs) -> Result<()> {
         "fitness": scores.map.fitness,
         "augmented_occupancy": scores.map.augmented_occupancy,
         "cross_entropy": scores.map.cross_entropy,
+        "coverage": diagnostics.coverage,
+        "wall_recall": diagnostics.wall_recall,
+        "free_accuracy": diagnostics.free_accuracy,
         "uninformed": scores.uninformed,
     });
     crate::support::io::write_json(&out.join("run.json"), &run)?;
@@ -182,10 +228,13 @@ pub fn run(a: &MapArgs) -> Result<()> {
     )?;
     staged.commit()?;
     eprintln!(
-        "wrote {} (fitness {:.4}, augmented occupancy {:.1}; {:.2} s)",
+        "wrote {} (fitness {:.4}, augmented occupancy {:.1}, coverage {:.3}, wall recall {:.3}, free accuracy {:.3}; {:.2} s)",
         a.out.display(),
         scores.map.fitness,
         scores.map.augmented_occupancy,
+        diagnostics.coverage,
+        diagnostics.wall_recall,
+        diagnostics.free_accuracy,
         seconds
     );
     Ok(())

@@ -7,7 +7,7 @@ use crate::support::error::{Error, Result};
 use crate::world::geometry::Vec2;
 use crate::world::grid::Grid;
 use crate::world::ros_map::{load_map, LoadedMap};
-use crate::evaluation::distance::perimeter_distances;
+use crate::evaluation::metrics::perimeter_distances;
 use crate::evaluation::metrics::{safety, SAFETY_GAMMA};
 use crate::planning::astar::{astar, route_length_m, Connectivity};
 use clap::Args;

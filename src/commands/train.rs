@@ -55,7 +55,7 @@ pub struct TrainArgs {
     #[arg(long, default_value_t = TrainConfig::default().max_steps)]
     pub max_steps: usize,
     /// Train the reference learner instead (a wider MLP, Adam on mini-batches;
-    /// for comparison with `irmodel evaluate`, never for mapping).
+    /// it maps like any model).
     #[arg(long)]
     pub reference: bool,
     /// Hidden layers of the reference, e.g. 64,64.

@@ -7,8 +7,10 @@
 //! conflicting readings, eq. (34) on the observed cells alone, and whether
 //! the routes cross true obstacles or unobserved space.
 //!
-//! "Observed" means fused at least once ([`CellCounters`]); the cell sets
-//! B (free) and P (perimeter) are those of eq. (34), inside cells excluded.
+//! "Observed" means fused at least once ([`CellCounters`]), whatever P the
+//! cell holds; the cell sets B (free) and P (perimeter) are those of
+//! eq. (34), inside cells excluded. Wall recall and free accuracy say on
+//! which side of 1/2 the map puts the observed P and B cells.
 
 use crate::world::ideal::CellClass;
 use crate::support::error::{Error, Result};
@@ -30,6 +32,12 @@ pub struct Diagnostics {
     pub conflict_share: f64,
     /// Eq. (34) over the observed B ∪ P cells only.
     pub fitness_observed: f64,
+    /// Wall recall: of the observed perimeter cells (P), the share the map
+    /// puts above 1/2.
+    pub wall_recall: f64,
+    /// Free accuracy: of the observed free cells (B), the share the map
+    /// puts below 1/2.
+    pub free_accuracy: f64,
     /// Mean binary cross-entropy over B ∪ P, nats per cell
     /// ([`crate::evaluation::metrics::cross_entropy`]).
     pub cross_entropy: f64,
@@ -91,6 +99,8 @@ pub fn diagnose(
         )));
     }
     let (mut scored, mut observed, mut conflicted) = (0usize, 0usize, 0usize);
+    // (observed, right side of 1/2) for the perimeter and the free cells
+    let (mut walls, mut free) = ((0usize, 0usize), (0usize, 0usize));
     let mut sq_err = 0.0;
     let mut updates = Vec::new();
     for (i, &class) in ideal.data.iter().enumerate() {
@@ -104,7 +114,12 @@ pub fn diagnose(
         observed += 1;
         conflicted += usize::from(counters.conflicted(i));
         updates.push(counters.updates(i));
-        sq_err += (map.data[i] - target).powi(2);
+        let p = map.data[i];
+        sq_err += (p - target).powi(2);
+        match class {
+            CellClass::Perimeter => walls = (walls.0 + 1, walls.1 + usize::from(p > 0.5)),
+            _ => free = (free.0 + 1, free.1 + usize::from(p < 0.5)),
+        }
     }
     let spec = ideal.spec;
     let mut route_cells = 0usize;
@@ -124,6 +139,8 @@ pub fn diagnose(
         updates_median: median(&mut updates),
         conflict_share: share(conflicted, observed),
         fitness_observed: 1.0 - sq_err / observed as f64,
+        wall_recall: share(walls.1, walls.0),
+        free_accuracy: share(free.1, free.0),
         cross_entropy: cross_entropy(map, ideal),
         routes_through_obstacles: routes_through_obstacles(routes, ideal),
         route_unobserved_share: share(unobserved, route_cells),
@@ -204,6 +221,15 @@ mod tests {
             d.fitness_observed
         );
         assert_eq!(d.cross_entropy, cross_entropy(&map, &ideal));
+        // observed P cells 2 (0.8) and 6 (0.7): both above 1/2;
+        // observed B cells 0 (0.4) and 1 (0.1): both below
+        assert_eq!((d.wall_recall, d.free_accuracy), (1.0, 1.0));
+        // a wall cell at 0.45 is missed, a free cell at exactly 1/2 is not free
+        let mut worse = map.clone();
+        worse.data[6] = 0.45;
+        worse.data[1] = 0.5;
+        let d2 = diagnose(&worse, &ideal, &counters, &routes).unwrap();
+        assert_eq!((d2.wall_recall, d2.free_accuracy), (0.5, 0.5));
         assert_eq!(d.routes_through_obstacles, 1);
         // route cells: 6, unobserved: (1,1) and (2,1) -> 2/6
         assert_eq!(d.route_unobserved_share, 2.0 / 6.0);
@@ -217,6 +243,7 @@ mod tests {
         assert_eq!(d.coverage, 0.0);
         assert!(d.updates_median.is_nan() && d.conflict_share.is_nan());
         assert!(d.fitness_observed.is_nan() && d.route_unobserved_share.is_nan());
+        assert!(d.wall_recall.is_nan() && d.free_accuracy.is_nan());
         assert_eq!(d.routes_through_obstacles, 0);
         assert!(diagnose(&blank, &ideal, &CellCounters::new(8), &[]).is_err());
         let off = vec![vec![(3, 0)]];

@@ -16,6 +16,7 @@
 //! sonar lab) and compares rules at that resolution only.
 
 use crate::planning::astar::route_length_m;
+use crate::world::distance::distance_transform;
 use crate::support::error::{Error, Result};
 use crate::world::grid::{Grid, GridSpec, ProbabilityGrid};
 use crate::world::ideal::CellClass;
@@ -184,6 +185,14 @@ pub fn score_map(map: &ProbabilityGrid, ideal: &Grid<CellClass>) -> Result<MapSc
     })
 }
 
+/// Distance in metres from every cell centre of the ideal map to the nearest
+/// perimeter cell of it (d_min of eq. 36 before the unit; +∞ everywhere if
+/// the map has none). Compute it once per ideal map and reuse it.
+pub fn perimeter_distances(ideal: &Grid<CellClass>) -> Grid<f64> {
+    let site: Vec<bool> = ideal.data.iter().map(|&c| c == CellClass::Perimeter).collect();
+    distance_transform(ideal.spec, &site)
+}
+
 /// Eq. (36): safety of a route, `α_d = Σ_{C ∈ route} γ^(−d_min(C))`, with
 /// d_min counted in cells of the grid (lower is safer). `dist` holds d_min
 /// in metres (from [`perimeter_distances`] of the **true** ideal map, on the
@@ -235,7 +244,6 @@ pub fn route_totals(routes: &[Vec<(usize, usize)>], dist: &Grid<f64>) -> RouteTo
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::evaluation::distance::perimeter_distances;
     use crate::world::ideal::ideal_probabilities;
     use crate::world::geometry::Vec2;
     use CellClass::{Free as F, Inside as I, Perimeter as P};

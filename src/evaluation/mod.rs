@@ -2,11 +2,10 @@
 //! with the distance transform they need, whether a map covers an arena,
 //! and the diagnostics that say what the scores rest on.
 //!
-//! Files in dependency order: [`stats`] → [`distance`] → [`metrics`] →
-//! [`coverage`] → [`diagnostics`].
+//! Files in dependency order: [`stats`] → [`metrics`] → [`coverage`] →
+//! [`diagnostics`].
 
 pub mod coverage;
 pub mod diagnostics;
-pub mod distance;
 pub mod metrics;
 pub mod stats;

@@ -3,9 +3,10 @@
 //!
 //! - A **regime** is one combination of `calibrate_every × iterations ×
 //!   slip_scale`; a **unit** is one regime and one seed: one robot run.
-//! - Every rule is fused online on the unit's readings (paired: only the
-//!   rule differs), every map is scored and planned on once per base cost λ,
-//!   and each (unit, λ, rule) gives one [`UnitRow`].
+//! - Every rule is fused online on the unit's readings under every prior
+//!   (paired: only the rule and the prior differ), every map is scored and
+//!   planned on once per base cost λ, and each (unit, prior, rule, λ) gives
+//!   one [`UnitRow`].
 //! - Units run in parallel (rayon, one task per unit) and are collected by
 //!   index, so the rows do not depend on the thread count. A shard runs the
 //!   units with `index mod N = I − 1` ([`super::shard`]); merged shards
@@ -15,10 +16,10 @@ use super::pairs::PairsConfig;
 use super::row::{Metrics, Regime, ResultRow, UnitRow};
 use super::shard::Shard;
 use crate::evaluation::diagnostics::diagnose;
-use crate::evaluation::distance::perimeter_distances;
+use crate::evaluation::metrics::perimeter_distances;
 use crate::evaluation::metrics::{route_totals, score_map};
-use crate::fusion::Rule;
-use crate::mapping::config::MapConfig;
+use crate::fusion::{OnlineFusion, Prior, PriorChoice, Rule};
+use crate::mapping::config::{MapConfig, PoseSource};
 use crate::mapping::survey::survey_online;
 use crate::mapping::InverseModel;
 use crate::planning::astar::{Connectivity, PlanOptions};
@@ -41,6 +42,8 @@ pub struct Axes {
     pub iterations: Vec<usize>,
     /// Odometry slip relative to the published figure.
     pub slip_scale: Vec<f64>,
+    /// The poses local maps are placed with (`odometry`, `truth`).
+    pub pose: Vec<PoseSource>,
     /// Base costs λ of the route cost Σ (λ + μ) (0 = eq. 27).
     pub base_cost: Vec<f64>,
 }
@@ -52,6 +55,7 @@ impl Axes {
             calibrate_every: vec![map.calibrate_every],
             iterations: vec![map.iterations],
             slip_scale: vec![map.explore.slip_scale],
+            pose: vec![map.pose],
             base_cost,
         }
     }
@@ -62,6 +66,7 @@ impl Axes {
             ("calibrate_every", self.calibrate_every.is_empty()),
             ("iterations", self.iterations.is_empty()),
             ("slip_scale", self.slip_scale.is_empty()),
+            ("pose", self.pose.is_empty()),
             ("base_cost", self.base_cost.is_empty()),
         ] {
             if empty {
@@ -98,23 +103,33 @@ pub struct Unit {
 }
 
 /// The units of `axes` × `seeds`, regime-major (calibration, then
-/// iterations, then slip), then seed.
-pub fn units(axes: &Axes, seeds: &[u64]) -> Vec<Unit> {
+/// iterations, then slip, then pose), then seed. With `checkpoints`, the
+/// iterations are checkpoints of one run per unit: its iterations are
+/// their largest.
+pub fn units(axes: &Axes, seeds: &[u64], checkpoints: bool) -> Vec<Unit> {
+    let runs: Vec<usize> = if checkpoints {
+        axes.iterations.iter().max().copied().into_iter().collect()
+    } else {
+        axes.iterations.clone()
+    };
     let mut out = Vec::new();
     for &calibrate_every in &axes.calibrate_every {
-        for &iterations in &axes.iterations {
+        for &iterations in &runs {
             for &slip_scale in &axes.slip_scale {
-                for &seed in seeds {
-                    let regime = Regime {
-                        calibrate_every,
-                        iterations,
-                        slip_scale,
-                    };
-                    out.push(Unit {
-                        index: out.len(),
-                        regime,
-                        seed,
-                    });
+                for &pose in &axes.pose {
+                    for &seed in seeds {
+                        let regime = Regime {
+                            calibrate_every,
+                            iterations,
+                            slip_scale,
+                            pose,
+                        };
+                        out.push(Unit {
+                            index: out.len(),
+                            regime,
+                            seed,
+                        });
+                    }
                 }
             }
         }
@@ -136,18 +151,24 @@ pub struct KeptMap {
     pub unit: usize,
     pub seed: u64,
     pub method: String,
+    /// The prior's label (`paper`, `model`, or the number).
+    pub prior: String,
     pub map: ProbabilityGrid,
+    /// Readings per cell (the same for every rule and prior of a unit).
+    pub observed: Grid<u32>,
     /// The routes planned with the first λ.
     pub routes: Vec<Vec<(usize, usize)>>,
     /// The robot's true path (unit 0 only; empty otherwise).
     pub path: Vec<Pose>,
 }
 
-/// The sweep's output: rows in unit order, and the kept maps.
+/// The sweep's output: rows in unit order, the kept maps, and the base
+/// rate of the model that ran (the `model` prior's π).
 #[derive(Clone, Debug, Default)]
 pub struct SweepOutput {
     pub rows: Vec<UnitRow>,
     pub maps: Vec<KeptMap>,
+    pub base_rate: Option<f64>,
 }
 
 /// What an experiment sweeps, as its config states it (unchecked).
@@ -159,12 +180,19 @@ pub struct Settings {
     /// `calibrate_every`, `iterations`, `explore.slip_scale` and `seed`).
     pub map: MapConfig,
     pub rules: Vec<Rule>,
+    /// The priors every rule fuses under (`paper`, `model`, a number).
+    pub priors: Vec<PriorChoice>,
     pub axes: Axes,
     pub pairs: PairsConfig,
     pub connectivity: Connectivity,
     /// The floor under μ when A* reads a map (the same for every rule).
     pub mu_floor: f64,
     pub keep: Keep,
+    /// Plan and score the routes (off: the route metrics stay empty).
+    pub routes: bool,
+    /// The iterations axis lists checkpoints of one run per unit (rows at
+    /// each) instead of runs of their own.
+    pub checkpoints: bool,
 }
 
 /// A checked sweep, ready to run: its arena loaded once, its grid, the
@@ -188,6 +216,8 @@ impl Plan {
     /// the grid's size and draws (or reads) the pairs.
     pub fn new(settings: Settings) -> Result<Plan> {
         super::check_unique("rules", &settings.rules, Rule::name)?;
+        super::check_unique("priors", &settings.priors, PriorChoice::label)?;
+        super::check_own_priors(&settings.rules, &settings.priors)?;
         settings.axes.validate()?;
         super::check_mu_floor(settings.mu_floor)?;
         settings.pairs.validate()?;
@@ -226,14 +256,31 @@ impl Plan {
         &self.pairs
     }
 
-    /// Rows per unit: one per rule and λ.
+    /// Rows per unit: one per prior, rule and λ (at every checkpoint).
     pub fn rows_per_unit(&self) -> usize {
-        self.settings.rules.len() * self.settings.axes.base_cost.len()
+        let s = &self.settings;
+        let checkpoints = if s.checkpoints { s.axes.iterations.len() } else { 1 };
+        s.priors.len() * s.rules.len() * s.axes.base_cost.len() * checkpoints
+    }
+
+    /// Every (rule, prior) a unit fuses, prior-major, with the prior's
+    /// label: the priors resolved against the model's base rate.
+    pub fn schemes(&self, base_rate: Option<f64>) -> Result<Vec<(Rule, Prior, String)>> {
+        let mut out = Vec::new();
+        for choice in &self.settings.priors {
+            let prior = choice
+                .resolve(base_rate)
+                .map_err(|e| Error::field("priors", format!("`{}`: {e}", choice.label())))?;
+            for &rule in &self.settings.rules {
+                out.push((rule, prior, choice.label()));
+            }
+        }
+        Ok(out)
     }
 
     /// The units of this plan for `seeds`.
     pub fn units(&self, seeds: &[u64]) -> Vec<Unit> {
-        units(&self.settings.axes, seeds)
+        units(&self.settings.axes, seeds, self.settings.checkpoints)
     }
 
     /// Checks the work of `seeds` before any model is loaded: every
@@ -242,18 +289,22 @@ impl Plan {
     /// (the flag that set them).
     pub fn check_work(&self, seeds: &[u64], what: &str) -> Result<()> {
         let axes = &self.settings.axes;
-        let regimes = axes.calibrate_every.len() * axes.slip_scale.len();
-        let per_seed = axes
-            .iterations
-            .iter()
-            .try_fold(0u64, |acc, &i| acc.checked_add(i as u64));
+        let regimes = axes.calibrate_every.len() * axes.slip_scale.len() * axes.pose.len();
+        let per_seed = if self.settings.checkpoints {
+            axes.iterations.iter().max().map(|&i| i as u64)
+        } else {
+            axes.iterations
+                .iter()
+                .try_fold(0u64, |acc, &i| acc.checked_add(i as u64))
+        };
+        let runs = if self.settings.checkpoints { 1 } else { axes.iterations.len() };
         let total = per_seed
             .and_then(|n| n.checked_mul(regimes as u64))
             .and_then(|n| n.checked_mul(seeds.len() as u64));
         let label = format!(
             "{what} {} × {} regime(s): {} robot runs' iterations",
             seeds.len(),
-            regimes * axes.iterations.len(),
+            regimes * runs,
             total.map_or("too many".to_string(), |n| n.to_string())
         );
         limits::current()
@@ -278,12 +329,13 @@ pub fn run<M: InverseModel + Sync>(
         .filter(|u| shard.is_none_or(|s| s.owns(u.index)))
         .copied()
         .collect();
+    let schemes = plan.schemes(model.base_rate())?;
     let total: usize = mine.iter().map(|u| u.regime.iterations).sum();
     progress.start(total as u64, "sweep");
     let work = || -> Vec<Result<SweepOutput>> {
         use rayon::prelude::*;
         mine.par_iter()
-            .map(|u| run_unit(plan, model, u, progress))
+            .map(|u| run_unit(plan, &schemes, model, u, progress))
             .collect()
     };
     // `collect` keeps the units' order, whatever thread ran which unit.
@@ -298,7 +350,10 @@ pub fn run<M: InverseModel + Sync>(
     .into_iter()
     .collect::<Result<_>>()?;
     progress.finish();
-    let mut out = SweepOutput::default();
+    let mut out = SweepOutput {
+        base_rate: model.base_rate(),
+        ..SweepOutput::default()
+    };
     for p in parts {
         out.rows.extend(p.rows);
         out.maps.extend(p.maps);
@@ -306,9 +361,12 @@ pub fn run<M: InverseModel + Sync>(
     Ok(out)
 }
 
-/// One robot run fused by every rule; one row per λ and rule.
+/// One robot run fused by every rule under every prior; at every
+/// checkpoint (the unit's iterations, or each of `checkpoints`) one row per
+/// prior, rule and λ.
 fn run_unit<M: InverseModel>(
     plan: &Plan,
+    schemes: &[(Rule, Prior, String)],
     model: &M,
     unit: &Unit,
     progress: &(dyn Progress + Sync),
@@ -319,52 +377,108 @@ fn run_unit<M: InverseModel>(
     cfg.calibrate_every = unit.regime.calibrate_every;
     cfg.iterations = unit.regime.iterations;
     cfg.explore.slip_scale = unit.regime.slip_scale;
+    cfg.pose = unit.regime.pose;
     let keep = s.keep == Keep::All;
+    let checkpoints: Vec<usize> = if s.checkpoints {
+        s.axes.iterations.clone()
+    } else {
+        vec![unit.regime.iterations]
+    };
+    let fused: Vec<(Rule, Prior)> = schemes.iter().map(|(r, p, _)| (*r, *p)).collect();
+    let mut out = SweepOutput::default();
+    let mut failed: Option<Error> = None;
     let run = survey_online(
         &plan.arena,
         model,
         &cfg,
-        &s.rules,
+        &fused,
         keep && unit.index == 0,
-        |_| progress.advance(1),
-    )?;
-    let mut out = SweepOutput::default();
-    for (k, rule) in s.rules.iter().enumerate() {
-        let map = run.map(k);
-        let scores = score_map(&map, &plan.ideal)?;
-        for (li, &base_cost) in s.axes.base_cost.iter().enumerate() {
-            let opts = PlanOptions {
-                conn: s.connectivity,
-                base_cost,
-                mu_floor: s.mu_floor,
-                ..PlanOptions::default()
-            };
-            let routes = plan_routes(&map, &plan.pairs, &opts)?;
-            let totals = route_totals(&routes, &plan.dist);
-            let d = diagnose(&map, &plan.ideal, run.fusion.counters(), &routes)?;
-            out.rows.push(UnitRow {
-                unit: unit.index,
-                regime: unit.regime,
-                base_cost,
-                row: ResultRow {
-                    method: rule.name(),
-                    seed: unit.seed,
-                    metrics: Metrics::of_map(Some(totals), &scores, &d),
-                },
-            });
-            if keep && li == 0 {
-                out.maps.push(KeptMap {
-                    unit: unit.index,
-                    seed: unit.seed,
-                    method: rule.name(),
-                    map: map.clone(),
-                    routes,
-                    path: run.true_path.clone(),
-                });
+        |it, fusion| {
+            progress.advance(1);
+            if failed.is_none() && checkpoints.contains(&it) {
+                let at = Regime {
+                    iterations: it,
+                    ..unit.regime
+                };
+                if let Err(e) = checkpoint_rows(plan, schemes, unit, at, fusion, &mut out) {
+                    failed = Some(e);
+                }
             }
+        },
+    )?;
+    if let Some(e) = failed {
+        return Err(e);
+    }
+    if keep {
+        let observed = run.observed();
+        for (k, (rule, _, prior)) in schemes.iter().enumerate() {
+            let map = run.map(k);
+            let opts = plan_options(s, s.axes.base_cost[0]);
+            let routes = plan_routes(&map, &plan.pairs, &opts)?;
+            out.maps.push(KeptMap {
+                unit: unit.index,
+                seed: unit.seed,
+                method: rule.name(),
+                prior: prior.clone(),
+                map,
+                observed: observed.clone(),
+                routes,
+                path: run.true_path.clone(),
+            });
         }
     }
     Ok(out)
+}
+
+/// The planner options of a row: the plan's A* settings with base cost λ.
+fn plan_options(s: &Settings, base_cost: f64) -> PlanOptions {
+    PlanOptions {
+        conn: s.connectivity,
+        base_cost,
+        mu_floor: s.mu_floor,
+        ..PlanOptions::default()
+    }
+}
+
+/// The rows of every scheme's map as `fusion` holds it, at regime `at`.
+fn checkpoint_rows(
+    plan: &Plan,
+    schemes: &[(Rule, Prior, String)],
+    unit: &Unit,
+    at: Regime,
+    fusion: &OnlineFusion,
+    out: &mut SweepOutput,
+) -> Result<()> {
+    let s = &plan.settings;
+    for (k, (rule, _, prior)) in schemes.iter().enumerate() {
+        let map = Grid {
+            spec: plan.spec,
+            data: fusion.probabilities(k),
+        };
+        let scores = score_map(&map, &plan.ideal)?;
+        for &base_cost in &s.axes.base_cost {
+            let (routes, totals) = if s.routes {
+                let routes = plan_routes(&map, &plan.pairs, &plan_options(s, base_cost))?;
+                let totals = route_totals(&routes, &plan.dist);
+                (routes, Some(totals))
+            } else {
+                (Vec::new(), None)
+            };
+            let d = diagnose(&map, &plan.ideal, fusion.counters(), &routes)?;
+            out.rows.push(UnitRow {
+                unit: unit.index,
+                regime: at,
+                base_cost,
+                row: ResultRow {
+                    method: rule.name(),
+                    prior: prior.clone(),
+                    seed: unit.seed,
+                    metrics: Metrics::of_map(totals, &scores, &d),
+                },
+            });
+        }
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -412,10 +526,12 @@ mod tests {
                 Rule::Pow(0.3),
                 Rule::TBayes(0.5),
             ],
+            priors: vec![PriorChoice::Paper, PriorChoice::Value(0.2)],
             axes: Axes {
                 calibrate_every: vec![20, 0],
                 iterations: vec![40, 60],
                 slip_scale: vec![1.0],
+                pose: vec![PoseSource::Odometry],
                 base_cost: vec![0.0, 0.05],
             },
             pairs: PairsConfig {
@@ -429,6 +545,8 @@ mod tests {
             connectivity: Connectivity::Eight,
             mu_floor: 0.0,
             keep: Keep::None,
+            routes: true,
+            checkpoints: false,
         })
         .unwrap()
     }
@@ -443,28 +561,31 @@ mod tests {
     fn one_thread_equals_many_and_shards_cover_the_whole() {
         let plan = plan();
         let whole = setup_run(&plan, None, Some(1));
-        assert_eq!(whole.rows.len(), 12 * 4 * 2);
+        assert_eq!(whole.rows.len(), 12 * 2 * 4 * 2);
         let many = setup_run(&plan, None, Some(3));
-        assert_eq!(whole.rows, many.rows);
+        // (Debug strings: a share over an empty set is NaN, which is not == itself)
+        let text = |rows: &[UnitRow]| format!("{rows:?}");
+        assert_eq!(text(&whole.rows), text(&many.rows));
         let mut parts = Vec::new();
         for i in 1..=3 {
             let part = setup_run(&plan, Some(Shard { index: i, count: 3 }), Some(2));
             assert!(part.rows.iter().all(|r| r.unit % 3 == i - 1));
             parts.push(part.rows);
         }
-        let merged = crate::experiment::shard::merge_rows(parts, 12, 8).unwrap();
-        assert_eq!(merged, whole.rows);
-        // the rules differ on the same readings
-        let fit = |m: &str| {
+        let merged = crate::experiment::shard::merge_rows(parts, 12, 16).unwrap();
+        assert_eq!(text(&merged), text(&whole.rows));
+        // the rules and the priors differ on the same readings
+        let fit = |m: &str, prior: &str| {
             whole
                 .rows
                 .iter()
-                .find(|r| r.row.method == m)
+                .find(|r| r.row.method == m && r.row.prior == prior)
                 .unwrap()
                 .row
                 .get(Metric::Fitness)
         };
-        assert_ne!(fit("bayes"), fit("j2"));
+        assert_ne!(fit("bayes", "paper"), fit("j2", "paper"));
+        assert_ne!(fit("bayes", "paper"), fit("bayes", "0.2"));
     }
 
     #[test]
@@ -474,6 +595,18 @@ mod tests {
         bad.rules.push(Rule::J2);
         let e = Plan::new(bad).unwrap_err().to_string();
         assert!(e.contains("rules") && e.contains("twice"), "{e}");
+        let mut bad = base.clone();
+        bad.priors.push(PriorChoice::Paper);
+        assert!(Plan::new(bad).unwrap_err().to_string().contains("priors"));
+        // the toy model records no base rate: `model` cannot be resolved
+        let e = plan().schemes(None).map(|_| ()).unwrap_or(());
+        assert_eq!(e, ());
+        let mut model_prior = base.clone();
+        model_prior.priors = vec![PriorChoice::Model];
+        let p = Plan::new(model_prior).unwrap();
+        let e = p.schemes(None).unwrap_err().to_string();
+        assert!(e.contains("priors") && e.contains("base rate"), "{e}");
+        assert_eq!(p.schemes(Some(0.1)).unwrap()[0].1.evidence, 0.1);
         let mut bad = base.clone();
         bad.axes.iterations = vec![];
         assert!(Plan::new(bad).unwrap_err().to_string().contains("iterations"));

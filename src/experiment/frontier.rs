@@ -10,10 +10,13 @@
 
 use super::engine::{Axes, Keep, Settings};
 use super::pairs::PairsConfig;
-use super::report::{format_ci, headers, markdown_table, marked_ci, methods, paired, values_of};
+use super::report::{
+    format_ci, headers, markdown_table, marked_ci, methods, paired, prior_differences, prior_text,
+    priors, values_of, with_prior, PRIOR_NOTE,
+};
 use super::row::{rows_csv, Key, Metric, ResultRow, UnitRow};
 use crate::evaluation::stats::{excludes_zero, mean_ci95};
-use crate::fusion::Rule;
+use crate::fusion::{PriorChoice, Rule};
 use crate::mapping::config::MapConfig;
 use crate::planning::astar::Connectivity;
 use crate::plot::frontier::FrontierPoint;
@@ -32,6 +35,8 @@ pub struct FrontierConfig {
     pub q: Vec<f64>,
     /// Named rules at their own rows; the first is the baseline of the paired differences.
     pub rules: Vec<Rule>,
+    /// The priors every rule fuses under (`paper`, `model`, a probability).
+    pub priors: Vec<PriorChoice>,
     /// Weights w of tempered Bayes (`tbayes:w`; w = 1 is Bayes itself).
     pub tbayes: Vec<f64>,
     /// Base costs λ of the route cost Σ (λ + μ); each gets its own tables.
@@ -54,6 +59,7 @@ impl Default for FrontierConfig {
                 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.5, 2.0, 3.0, 4.0,
             ],
             rules: crate::fusion::pinfo::DEFAULT_RULES.to_vec(),
+            priors: t2.priors,
             tbayes: vec![0.5, 0.25, 0.1],
             base_cost: vec![0.0, 0.01],
             mu_floor: 0.0,
@@ -94,10 +100,13 @@ impl FrontierConfig {
             arena: self.arena.clone(),
             map: self.map.clone(),
             rules: self.all_rules()?,
+            priors: self.priors.clone(),
             axes: Axes::single(&self.map, self.base_cost.clone()),
             pairs: self.pairs.clone(),
             connectivity: self.connectivity,
             mu_floor: self.mu_floor,
+            routes: true,
+            checkpoints: false,
             keep: Keep::None,
         })
     }
@@ -121,10 +130,11 @@ fn q_of_method(method: &str) -> Option<f64> {
     Rule::parse(method).ok().and_then(|r| q_of(&r))
 }
 
-/// `frontier.csv`: method, q, seed, then every metric.
-const KEYS: [Key<ResultRow>; 3] = [
+/// `frontier.csv`: method, q, prior, seed, then every metric.
+const KEYS: [Key<ResultRow>; 4] = [
     ("method", |r| Cell::Text(r.method.clone())),
     ("q", |r| q_of_method(&r.method).map_or(Cell::Empty, Cell::Real)),
+    ("prior", |r| Cell::Text(r.prior.clone())),
     ("seed", |r| Cell::Count(r.seed)),
 ];
 
@@ -147,12 +157,14 @@ fn at_lambda(rows: &[UnitRow], lambda: f64) -> Vec<ResultRow> {
         .collect()
 }
 
-/// Per λ: `frontier.csv` and `frontier.png` (the first λ in `dir`, the
-/// others in `dir/lambda-<λ>/`), then `frontier.md` in `dir`.
+/// Per λ: `frontier.csv` (every prior) and one `frontier.png` per prior
+/// (the first `frontier.png`, the others `frontier-<prior>.png`), the first
+/// λ in `dir`, the others in `dir/lambda-<λ>/`; then `frontier.md` in `dir`.
 pub fn write_tables(
     config: &FrontierConfig,
     seeds: &[u64],
     rows: &[UnitRow],
+    base_rate: Option<f64>,
     dir: &Path,
 ) -> Result<()> {
     for (k, &lambda) in config.base_cost.iter().enumerate() {
@@ -164,13 +176,23 @@ pub fn write_tables(
         };
         let csv = sub.join("frontier.csv");
         crate::support::io::write_atomic(&csv, &rows_csv(&csv, &at, &KEYS, |r| &r.metrics)?)?;
-        let title = format!(
-            "P^-q frontier, λ = {lambda} ({} seeds, mean ± 95 % CI)",
-            seeds.len()
-        );
-        crate::plot::frontier::plot_frontier(&points(&at), &title, &sub.join("frontier.png"))?;
+        for (j, prior) in priors(&at).into_iter().enumerate() {
+            let title = format!(
+                "P^-q frontier, λ = {lambda}, {} ({} seeds, mean ± 95 % CI)",
+                prior_text(prior, base_rate),
+                seeds.len()
+            );
+            let png = if j == 0 {
+                "frontier.png".to_string()
+            } else {
+                format!("frontier-{prior}.png")
+            };
+            let pts = points(&with_prior(&at, prior));
+            crate::plot::frontier::plot_frontier(&pts, &title, &sub.join(png))?;
+        }
     }
-    crate::support::io::write_string(&dir.join("frontier.md"), &markdown(config, seeds, rows))
+    let md = markdown(config, seeds, rows, base_rate);
+    crate::support::io::write_string(&dir.join("frontier.md"), &md)
 }
 
 /// Every rule's mean and CI of the plotted metrics.
@@ -192,9 +214,15 @@ fn points(rows: &[ResultRow]) -> Vec<FrontierPoint> {
         .collect()
 }
 
-/// `frontier.md`: per λ, mean ± 95 % CI of every rule and the paired
-/// differences against Bayes (`*`: beyond the seed-to-seed noise).
-fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[UnitRow]) -> String {
+/// `frontier.md`: per λ and prior, mean ± 95 % CI of every rule and the
+/// paired differences against Bayes (`*`: beyond the seed-to-seed noise),
+/// then the paired differences between the priors.
+fn markdown(
+    config: &FrontierConfig,
+    seeds: &[u64],
+    rows: &[UnitRow],
+    base_rate: Option<f64>,
+) -> String {
     let base = config.rules[0].name();
     let mut s = format!(
         "# The P^−q frontier\n\n\
@@ -202,7 +230,7 @@ fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[UnitRow]) -> String 
          ({}-connected, μ floor {}), seeds {:?}. Every rule fuses the same readings \
          (readings bounded to [{e}, 1 − {e}]; per-update clamp, an ablation: {}). \
          Mean ± 95 % CI over seeds; paired differences against {base} are per seed, `*` marks \
-         the ones whose CI excludes 0.\n",
+         the ones whose CI excludes 0. {PRIOR_NOTE}\n",
         config.arena,
         config.map.iterations,
         config.map.calibrate_every,
@@ -216,7 +244,9 @@ fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[UnitRow]) -> String 
     let headers = headers(&["method", "q"], &VIEW);
     let q_text = |m: &str| q_of_method(m).map_or("–".to_string(), |q| format!("{q}"));
     for &lambda in &config.base_cost {
-        let at = at_lambda(rows, lambda);
+        let all = at_lambda(rows, lambda);
+        for prior in priors(&all) {
+        let at = with_prior(&all, prior);
         let summary: Vec<Vec<String>> = methods(&at)
             .iter()
             .map(|m| {
@@ -241,12 +271,22 @@ fn markdown(config: &FrontierConfig, seeds: &[u64], rows: &[UnitRow]) -> String 
             })
             .collect();
         s.push_str(&format!(
-            "\n## λ = {lambda} (route cost Σ (λ + μ){})\n\n### Mean ± 95 % CI\n\n{}\n### Paired differences against {base}\n\n{}",
+            "\n## λ = {lambda} (route cost Σ (λ + μ){}), {}\n\n### Mean ± 95 % CI\n\n{}\n### Paired differences against {base}\n\n{}",
             if lambda == 0.0 { ", the paper's eq. 27" } else { "" },
+            prior_text(prior, base_rate),
             markdown_table(&headers, &summary),
             markdown_table(&headers, &diffs),
         ));
         s.push_str(&verdicts(&at, &base));
+        }
+        if priors(&all).len() > 1 {
+            let mut view = VIEW.to_vec();
+            view.extend([(Metric::WallRecall, 3), (Metric::FreeAccuracy, 3)]);
+            s.push_str(&format!(
+                "\n## λ = {lambda}: between the priors (same readings per seed)\n\n{}",
+                prior_differences(&all, &view)
+            ));
+        }
     }
     s
 }

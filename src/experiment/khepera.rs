@@ -1,17 +1,19 @@
-//! The Khepera experiments as one type: table2, frontier and regimes are
-//! each a config over the sweep engine ([`super::engine`]). [`Experiment`]
+//! The Khepera experiments as one type: table2, frontier, regimes and
+//! persistence are each a config over the sweep engine ([`super::engine`]). [`Experiment`]
 //! holds which one and its config (as `sweep.json` and `config.json` record
 //! it); a [`Study`] is one checked and prepared run of it (its [`Plan`],
 //! arena loaded once, and its seeds), which runs, writes its outputs, or
 //! is rebuilt from shards by [`merge`].
 //!
 //! Output layout of a run, in `dir`: `pairs.json`; for table2 every map as
-//! `maps/<method>-seed<k>.{pgm,yaml,csv}` and unit 0's maps as
-//! `map-<method>.png`; then either a shard's `rows.csv` and `sweep.json`,
-//! or the whole run's `config.json` and its tables and plots.
+//! `maps/<method>-<prior>-seed<k>.{pgm,yaml,csv}`, the readings per cell of
+//! every run as `maps/observed-seed<k>.csv`, and unit 0's maps as
+//! `map-<method>-<prior>.png`; then either a shard's `rows.csv` and
+//! `sweep.json`, or the whole run's `config.json` and its tables and plots.
 
 use super::engine::{run, Keep, KeptMap, Plan, Settings, SweepOutput};
 use super::frontier::{self, FrontierConfig};
+use super::persistence::{self, PersistenceConfig};
 use super::regimes::{self, RegimesConfig};
 use super::row::{check_finite, read_unit_rows, unit_csv, UnitRow};
 use super::shard::{find_shards, merge_rows, Shard, ShardInfo, INFO_FILE, ROWS_FILE};
@@ -32,6 +34,7 @@ pub enum Experiment {
     Table2(Table2Config),
     Frontier(FrontierConfig),
     Regimes(RegimesConfig),
+    Persistence(PersistenceConfig),
 }
 
 /// Config keys every Khepera experiment refuses, with the reason.
@@ -41,7 +44,7 @@ const REFUSED: [(&str, &str); 1] = [(
 )];
 
 /// Config keys regimes refuses besides: its axes set them.
-const REFUSED_BY_REGIMES: [(&str, &str); 4] = [
+const REFUSED_BY_REGIMES: [(&str, &str); 5] = [
     REFUSED[0],
     (
         "map.iterations",
@@ -55,6 +58,17 @@ const REFUSED_BY_REGIMES: [(&str, &str); 4] = [
         "map.explore.slip_scale",
         "is set per regime by the top-level `slip_scale` axis",
     ),
+    ("map.pose", "is set per regime by the top-level `pose` axis"),
+];
+
+/// Config keys persistence refuses besides: its checkpoints and poses set them.
+const REFUSED_BY_PERSISTENCE: [(&str, &str); 3] = [
+    REFUSED[0],
+    (
+        "map.iterations",
+        "is set by the top-level `iterations` (the checkpoints of each run)",
+    ),
+    ("map.pose", "is set per run by the top-level `pose` list"),
 ];
 
 impl Experiment {
@@ -75,9 +89,10 @@ impl Experiment {
             "table2" => Experiment::Table2(read(path, &REFUSED)?),
             "frontier" => Experiment::Frontier(read(path, &REFUSED)?),
             "regimes" => Experiment::Regimes(read(path, &REFUSED_BY_REGIMES)?),
+            "persistence" => Experiment::Persistence(read(path, &REFUSED_BY_PERSISTENCE)?),
             _ => {
                 return Err(Error::invalid(format!(
-                    "no Khepera experiment `{name}` (table2, frontier, regimes)"
+                    "no Khepera experiment `{name}` (table2, frontier, regimes, persistence)"
                 )))
             }
         })
@@ -88,6 +103,7 @@ impl Experiment {
             Experiment::Table2(_) => "table2",
             Experiment::Frontier(_) => "frontier",
             Experiment::Regimes(_) => "regimes",
+            Experiment::Persistence(_) => "persistence",
         }
     }
 
@@ -105,6 +121,7 @@ impl Experiment {
             Experiment::Table2(c) => c.model.as_deref(),
             Experiment::Frontier(c) => c.model.as_deref(),
             Experiment::Regimes(c) => c.model.as_deref(),
+            Experiment::Persistence(c) => c.model.as_deref(),
         }
     }
 
@@ -118,6 +135,7 @@ impl Experiment {
             Experiment::Table2(c) => Ok(c.settings()),
             Experiment::Frontier(c) => c.settings(),
             Experiment::Regimes(c) => Ok(c.settings()),
+            Experiment::Persistence(c) => Ok(c.settings()),
         }
     }
 
@@ -126,6 +144,7 @@ impl Experiment {
             Experiment::Table2(c) => serde_json::to_value(c),
             Experiment::Frontier(c) => serde_json::to_value(c),
             Experiment::Regimes(c) => serde_json::to_value(c),
+            Experiment::Persistence(c) => serde_json::to_value(c),
         }
     }
 }
@@ -215,34 +234,39 @@ impl Study {
                     seeds: self.seeds.clone(),
                     shard,
                     files,
+                    base_rate: output.base_rate,
                 };
                 io::write_json(&dir.join(INFO_FILE), &info)
             }
-            None => self.write_tables(&output.rows, dir),
+            None => self.write_tables(&output.rows, output.base_rate, dir),
         }
     }
 
     /// `config.json` (the config and the IR profile's hash) and the tables
     /// and plots of a complete set of rows.
-    fn write_tables(&self, rows: &[UnitRow], dir: &Path) -> Result<()> {
-        io::write_json(&dir.join("config.json"), &self.config_json()?)?;
+    fn write_tables(&self, rows: &[UnitRow], base_rate: Option<f64>, dir: &Path) -> Result<()> {
+        io::write_json(&dir.join("config.json"), &self.config_json(base_rate)?)?;
+        let seeds = &self.seeds;
         match &self.experiment {
             Experiment::Table2(c) => {
                 let rows: Vec<_> = rows.iter().map(|r| r.row.clone()).collect();
-                table2::write_tables(c, &self.plan, &self.seeds, &rows, dir)
+                table2::write_tables(c, &self.plan, seeds, &rows, base_rate, dir)
             }
-            Experiment::Frontier(c) => frontier::write_tables(c, &self.seeds, rows, dir),
-            Experiment::Regimes(c) => regimes::write_tables(c, &self.seeds, rows, dir),
+            Experiment::Frontier(c) => frontier::write_tables(c, seeds, rows, base_rate, dir),
+            Experiment::Regimes(c) => regimes::write_tables(c, seeds, rows, base_rate, dir),
+            Experiment::Persistence(c) => persistence::write_tables(c, seeds, rows, base_rate, dir),
         }
     }
 
-    /// The config as `config.json` records it, with the IR profile's hash.
-    pub fn config_json(&self) -> Result<serde_json::Value> {
+    /// The config as `config.json` records it, with the IR profile's hash
+    /// and the model's base rate (the `model` prior's π).
+    pub fn config_json(&self, base_rate: Option<f64>) -> Result<serde_json::Value> {
         let mut v = self
             .experiment
             .config_value()
             .map_err(|e| Error::invalid(format!("cannot encode the config: {e}")))?;
         v["ir_profile_sha256"] = self.plan.settings().map.profile()?.hash().into();
+        v["model_base_rate"] = base_rate.into();
         Ok(v)
     }
 
@@ -254,12 +278,21 @@ impl Study {
         if self.plan.settings().keep != Keep::All {
             return Ok(files);
         }
+        let mut counted = Vec::new();
         for m in maps {
-            let stem = format!("{}-seed{}", m.method, m.seed);
-            crate::world::ros_map::save_map_files(&m.map, &dir.join("maps"), &stem)?;
+            let stem = format!("{}-{}-seed{}", m.method, m.prior, m.seed);
+            let observed = format!("observed-seed{}.csv", m.seed);
+            let maps_dir = dir.join("maps");
+            crate::world::ros_map::save_map_files(&m.map, &m.observed, &observed, &maps_dir, &stem)?;
             files.extend(["pgm", "yaml", "csv"].map(|e| format!("maps/{stem}.{e}")));
+            if !counted.contains(&m.unit) {
+                let text = crate::world::ros_map::counts_csv(&m.observed);
+                io::write_string(&maps_dir.join(&observed), &text)?;
+                files.push(format!("maps/{observed}"));
+                counted.push(m.unit);
+            }
             if m.unit == 0 {
-                let png = format!("map-{}.png", m.method);
+                let png = format!("map-{}-{}.png", m.method, m.prior);
                 self.plot_map(m, &dir.join(&png))?;
                 files.push(png);
             }
@@ -283,8 +316,9 @@ impl Study {
             },
         ];
         let title = format!(
-            "{} map, seed {} ({} iterations)",
+            "{} map, {} prior, seed {} ({} iterations)",
             m.method,
+            m.prior,
             m.seed,
             self.plan.settings().map.iterations
         );
@@ -297,6 +331,7 @@ impl Study {
 pub struct Merged {
     pub study: Study,
     rows: Vec<UnitRow>,
+    base_rate: Option<f64>,
     pairs: Vec<u8>,
     /// (shard folder, file relative to it) for every map file.
     files: Vec<(PathBuf, String)>,
@@ -342,6 +377,7 @@ pub fn merge(dir: &Path) -> Result<Merged> {
     Ok(Merged {
         study,
         rows,
+        base_rate: info.base_rate,
         pairs,
         files,
         shards: folders.len(),
@@ -355,6 +391,6 @@ impl Merged {
         for (folder, f) in &self.files {
             io::write_atomic(&dir.join(f), &io::read_bytes(&folder.join(f))?)?;
         }
-        self.study.write_tables(&self.rows, dir)
+        self.study.write_tables(&self.rows, self.base_rate, dir)
     }
 }

@@ -1,16 +1,18 @@
 //! The paper's experiments and the study built on them: Table 1 (the
 //! ultrasonic simulation, [`table1`]) and the Khepera experiments over one
-//! sweep engine ([`engine`]): Table 2, the P^−q frontier and the regimes
-//! ([`khepera`] is the one type over them).
+//! sweep engine ([`engine`]): Table 2, the P^−q frontier, the regimes and
+//! persistence ([`khepera`] is the one type over them).
 //!
 //! Files in dependency order: [`pairs`] (the start/goal pairs) → [`row`]
 //! (the one metrics row) → [`report`] (markdown) → [`shard`] → [`engine`]
-//! → [`table2`], [`frontier`], [`regimes`] → [`khepera`] → [`table1`].
+//! → [`table2`], [`frontier`], [`regimes`], [`persistence`] → [`khepera`]
+//! → [`table1`].
 
 pub mod engine;
 pub mod frontier;
 pub mod khepera;
 pub mod pairs;
+pub mod persistence;
 pub mod regimes;
 pub mod report;
 pub mod row;
@@ -18,6 +20,7 @@ pub mod shard;
 pub mod table1;
 pub mod table2;
 
+use crate::fusion::{PriorChoice, Rule};
 use crate::support::error::{Error, Result};
 
 /// The floor under μ when A* reads a map (`mu_floor`) is a probability.
@@ -32,6 +35,27 @@ pub fn check_mu_floor(mu_floor: f64) -> Result<()> {
     }
 }
 
+/// A rule that carries its own prior (`bayes:P0`) fused under a prior
+/// convention other than the paper's would count the prior twice.
+pub fn check_own_priors(rules: &[Rule], priors: &[PriorChoice]) -> Result<()> {
+    let own = rules
+        .iter()
+        .find(|r| matches!(r, Rule::Bayes { prior } if *prior != 0.5));
+    let other = priors.iter().find(|p| **p != PriorChoice::Paper);
+    match (own, other) {
+        (Some(r), Some(p)) => Err(Error::field(
+            "priors",
+            format!(
+                "`{}` with rule `{}`, which has its own prior: a prior given twice (use `bayes` with the prior `{}`, or only the `paper` prior)",
+                p.label(),
+                r.name(),
+                p.label()
+            ),
+        )),
+        _ => Ok(()),
+    }
+}
+
 /// The config list `field` is not empty and names each item once (a
 /// duplicate would make a "± 0" interval out of copies).
 pub fn check_unique<T: PartialEq>(
@@ -40,7 +64,7 @@ pub fn check_unique<T: PartialEq>(
     name: impl Fn(&T) -> String,
 ) -> Result<()> {
     if items.is_empty() {
-        return Err(Error::field(field, "must list at least one method"));
+        return Err(Error::field(field, "must list at least one entry"));
     }
     match items
         .iter()

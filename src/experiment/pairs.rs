@@ -2,7 +2,7 @@
 //! once in the true free space (far apart, needing detours) or read from a
 //! file, and shared by every seed and rule.
 
-use crate::evaluation::distance::perimeter_distances;
+use crate::evaluation::metrics::perimeter_distances;
 use crate::planning::astar::{astar_with, route_length_m, Connectivity, PlanOptions};
 use crate::planning::routes::Pair;
 use crate::support::error::{Error, Result};

@@ -6,10 +6,13 @@
 
 use super::engine::{Axes, Keep, Settings};
 use super::pairs::PairsConfig;
-use super::report::{format_ci, markdown_table, marked_ci, methods, paired, values_of};
+use super::report::{
+    format_ci, markdown_table, marked_ci, methods, paired, paired_priors, prior_text, priors,
+    values_of, with_prior, PRIOR_NOTE,
+};
 use super::row::{unit_csv, Metric, Regime, ResultRow, UnitRow};
-use crate::fusion::Rule;
-use crate::mapping::config::MapConfig;
+use crate::fusion::{PriorChoice, Rule};
+use crate::mapping::config::{MapConfig, PoseSource};
 use crate::planning::astar::Connectivity;
 use crate::support::error::Result;
 use serde::{Deserialize, Serialize};
@@ -22,6 +25,8 @@ pub struct RegimesConfig {
     pub model: Option<PathBuf>,
     /// The rules compared; the first is the baseline.
     pub rules: Vec<Rule>,
+    /// The priors every rule fuses under (`paper`, `model`, a probability).
+    pub priors: Vec<PriorChoice>,
     /// The run axes (`calibrate_every`, `iterations`, `slip_scale`) and the base cost λ.
     #[serde(flatten)]
     pub axes: Axes,
@@ -39,10 +44,12 @@ impl Default for RegimesConfig {
             arena: t2.arena,
             model: None,
             rules: crate::fusion::pinfo::DEFAULT_RULES.to_vec(),
+            priors: t2.priors,
             axes: Axes {
                 calibrate_every: vec![50, 250, 0],
                 iterations: vec![250, 1000, 4000],
                 slip_scale: vec![1.0, 2.0],
+                pose: vec![PoseSource::Odometry],
                 base_cost: vec![0.0],
             },
             mu_floor: 0.0,
@@ -60,10 +67,13 @@ impl RegimesConfig {
             arena: self.arena.clone(),
             map: self.map.clone(),
             rules: self.rules.clone(),
+            priors: self.priors.clone(),
             axes: self.axes.clone(),
             pairs: self.pairs.clone(),
             connectivity: self.connectivity,
             mu_floor: self.mu_floor,
+            routes: true,
+            checkpoints: false,
             keep: Keep::None,
         }
     }
@@ -76,8 +86,10 @@ fn regime_name(r: &Regime) -> String {
         format!("every {}", r.calibrate_every)
     };
     format!(
-        "calibration {cal}, {} iterations, slip × {}",
-        r.iterations, r.slip_scale
+        "calibration {cal}, {} iterations, slip × {}, {} pose",
+        r.iterations,
+        r.slip_scale,
+        r.pose.name()
     )
 }
 
@@ -86,32 +98,42 @@ pub fn write_tables(
     config: &RegimesConfig,
     seeds: &[u64],
     rows: &[UnitRow],
+    base_rate: Option<f64>,
     dir: &Path,
 ) -> Result<()> {
     let csv = dir.join("regimes.csv");
     crate::support::io::write_atomic(&csv, &unit_csv(&csv, rows)?)?;
-    crate::support::io::write_string(&dir.join("regimes.md"), &markdown(config, seeds, rows))
+    let md = markdown(config, seeds, rows, base_rate);
+    crate::support::io::write_string(&dir.join("regimes.md"), &md)
 }
 
 /// The differences `regimes.md` reports, with their decimals.
-const DELTAS: [(Metric, usize); 5] = [
+const DELTAS: [(Metric, usize); 7] = [
     (Metric::SumLen, 2),
     (Metric::SumAlphaD, 1),
     (Metric::Fitness, 4),
     (Metric::AugmentedOccupancy, 0),
     (Metric::FitnessObserved, 4),
+    (Metric::WallRecall, 3),
+    (Metric::FreeAccuracy, 3),
 ];
 
-/// `regimes.md`: for every regime and λ, coverage and conflict share, and
-/// the paired differences against the baseline (`*`: CI excludes 0).
-fn markdown(config: &RegimesConfig, seeds: &[u64], rows: &[UnitRow]) -> String {
+/// `regimes.md`: for every regime, λ and prior, coverage and conflict
+/// share, and the paired differences against the baseline (`*`: CI
+/// excludes 0); then, per regime, the differences between the priors.
+fn markdown(
+    config: &RegimesConfig,
+    seeds: &[u64],
+    rows: &[UnitRow],
+    base_rate: Option<f64>,
+) -> String {
     let base = config.rules[0].name();
     let mut s = format!(
         "# Regimes: where the rule matters\n\n\
          Arena `{}`, seeds {:?}; every rule fuses the same readings of each run \
          (readings bounded to [{e}, 1 − {e}]; per-update clamp, an ablation: {}; route cost Σ (λ + μ), μ floor {}). For each regime: \
          coverage and conflict share (the same for every rule), then the per-seed paired \
-         differences against {base} as mean ± 95 % CI, `*` where the CI excludes 0.\n\n",
+         differences against {base} as mean ± 95 % CI, `*` where the CI excludes 0. {PRIOR_NOTE}\n\n",
         config.arena,
         seeds,
         super::report::clamp_text(config.map.clamp),
@@ -121,6 +143,7 @@ fn markdown(config: &RegimesConfig, seeds: &[u64], rows: &[UnitRow]) -> String {
     let mut headers = vec![
         "regime",
         "λ",
+        "prior",
         Metric::Coverage.column().header,
         Metric::ConflictShare.column().header,
         "method",
@@ -131,6 +154,7 @@ fn markdown(config: &RegimesConfig, seeds: &[u64], rows: &[UnitRow]) -> String {
         .collect();
     headers.extend(delta_headers.iter().map(String::as_str));
     let mut table = Vec::new();
+    let mut between = Vec::new();
     let mut regimes: Vec<(Regime, f64)> = Vec::new();
     for r in rows {
         let key = (r.regime, r.base_cost);
@@ -139,29 +163,68 @@ fn markdown(config: &RegimesConfig, seeds: &[u64], rows: &[UnitRow]) -> String {
         }
     }
     for (regime, lambda) in &regimes {
-        let at: Vec<ResultRow> = rows
+        let all: Vec<ResultRow> = rows
             .iter()
             .filter(|r| r.regime == *regime && r.base_cost == *lambda)
             .map(|r| r.row.clone())
             .collect();
-        let cov = format_ci(&values_of(&at, &base, Metric::Coverage), 3);
-        let conf = format_ci(&values_of(&at, &base, Metric::ConflictShare), 3);
-        for m in methods(&at).into_iter().filter(|m| *m != base) {
-            let mut line = vec![
-                regime_name(regime),
-                format!("{lambda}"),
-                cov.clone(),
-                conf.clone(),
-                format!("{m} − {base}"),
-            ];
-            line.extend(
-                DELTAS
-                    .iter()
-                    .map(|&(metric, d)| marked_ci(&paired(&at, m, &base, metric), d)),
-            );
-            table.push(line);
+        let ps = priors(&all);
+        for prior in &ps {
+            let at = with_prior(&all, prior);
+            let cov = format_ci(&values_of(&at, &base, Metric::Coverage), 3);
+            let conf = format_ci(&values_of(&at, &base, Metric::ConflictShare), 3);
+            for m in methods(&at).into_iter().filter(|m| *m != base) {
+                let mut line = vec![
+                    regime_name(regime),
+                    format!("{lambda}"),
+                    prior.to_string(),
+                    cov.clone(),
+                    conf.clone(),
+                    format!("{m} − {base}"),
+                ];
+                line.extend(
+                    DELTAS
+                        .iter()
+                        .map(|&(metric, d)| marked_ci(&paired(&at, m, &base, metric), d)),
+                );
+                table.push(line);
+            }
+        }
+        if let Some((first, others)) = ps.split_first() {
+            for other in others {
+                for m in methods(&all) {
+                    let mut line = vec![
+                        regime_name(regime),
+                        format!("{lambda}"),
+                        format!("{m}: {other} − {first}"),
+                    ];
+                    line.extend(DELTAS.iter().map(|&(metric, d)| {
+                        marked_ci(&paired_priors(&all, m, first, other, metric), d)
+                    }));
+                    between.push(line);
+                }
+            }
         }
     }
     s.push_str(&markdown_table(&headers, &table));
+    if !between.is_empty() {
+        let mut h = vec!["regime", "λ", "method"];
+        h.extend(delta_headers.iter().map(String::as_str));
+        s.push_str(&format!(
+            "\n## Between the priors ({}; same readings per seed)\n\n{}",
+            ps_text(rows, base_rate),
+            markdown_table(&h, &between)
+        ));
+    }
     s
+}
+
+/// The priors of the rows, named.
+fn ps_text(rows: &[UnitRow], base_rate: Option<f64>) -> String {
+    let all: Vec<ResultRow> = rows.iter().map(|r| r.row.clone()).collect();
+    priors(&all)
+        .iter()
+        .map(|p| format!("{p}: {}", prior_text(p, base_rate)))
+        .collect::<Vec<_>>()
+        .join("; ")
 }

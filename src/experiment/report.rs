@@ -137,6 +137,36 @@ pub fn methods(rows: &[ResultRow]) -> Vec<&str> {
     out
 }
 
+/// The priors of `rows`, in first-seen order.
+pub fn priors(rows: &[ResultRow]) -> Vec<&str> {
+    let mut out: Vec<&str> = Vec::new();
+    for r in rows {
+        if !out.contains(&r.prior.as_str()) {
+            out.push(&r.prior);
+        }
+    }
+    out
+}
+
+/// The rows fused under `prior`.
+pub fn with_prior(rows: &[ResultRow], prior: &str) -> Vec<ResultRow> {
+    rows.iter().filter(|r| r.prior == prior).cloned().collect()
+}
+
+/// Per-seed differences of `metric` for `method`: under prior `b` minus
+/// under prior `a` (the same readings, only the prior differs).
+pub fn paired_priors(rows: &[ResultRow], method: &str, a: &str, b: &str, metric: Metric) -> Vec<f64> {
+    rows.iter()
+        .filter(|r| r.method == method && r.prior == b)
+        .filter_map(|r| {
+            let x = rows
+                .iter()
+                .find(|x| x.method == method && x.prior == a && x.seed == r.seed)?;
+            Some(r.get(metric)? - x.get(metric)?)
+        })
+        .collect()
+}
+
 /// The values of `metric` for `method`, one per row that has one.
 pub fn values_of(rows: &[ResultRow], method: &str, metric: Metric) -> Vec<f64> {
     rows.iter()
@@ -283,6 +313,43 @@ pub fn concordance(ours: &[(String, f64)], paper: &[(String, f64)]) -> (usize, u
     (agree, total)
 }
 
+/// A prior as the tables name it: `paper` is 1/2, `model` the model's
+/// base rate π (`base_rate`), a number itself.
+pub fn prior_text(label: &str, base_rate: Option<f64>) -> String {
+    match label {
+        "paper" => "the paper's prior, 1/2".into(),
+        "model" => match base_rate {
+            Some(pi) => format!("the model's prior, π = {pi:.4}"),
+            None => "the model's prior".into(),
+        },
+        p => format!("prior {p}"),
+    }
+}
+
+/// What the priors mean, for the tables' introductions.
+pub const PRIOR_NOTE: &str = "Under a prior π, a reading p adds D(p) − D(π) to its cell and a never-observed cell holds π (D: the rule's pseudo-information, eq. 12; for Bayes this is eq. 6 with P[OCC] = π); the paper's prior is π = 1/2, eq. (11/15) as printed. Wall recall and free accuracy: of the observed true perimeter (free) cells, the share above (below) 1/2.";
+
+/// The paired differences between the priors of `rows`, per method and
+/// seed (the same readings, only the prior differs): every prior after
+/// the first, against the first, over the columns of `view`.
+pub fn prior_differences(rows: &[ResultRow], view: &View) -> String {
+    let ps = priors(rows);
+    let Some((first, others)) = ps.split_first() else {
+        return String::new();
+    };
+    let mut body = Vec::new();
+    for other in others {
+        for m in methods(rows) {
+            let mut line = vec![format!("{m}: {other} − {first}")];
+            for &(metric, d) in view {
+                line.push(marked_ci(&paired_priors(rows, m, first, other, metric), d));
+            }
+            body.push(line);
+        }
+    }
+    markdown_table(&headers(&["method"], view), &body)
+}
+
 /// The per-update clamp as the tables state it: `none`, or `[lo, hi]`.
 pub fn clamp_text(clamp: Option<crate::fusion::Clamp>) -> String {
     clamp.map_or("none".to_string(), |c| format!("[{}, {}]", c.lo, c.hi))
@@ -299,6 +366,7 @@ mod tests {
         metrics.set(Metric::Fitness, Some(0.5));
         ResultRow {
             method: method.into(),
+            prior: "paper".into(),
             seed,
             metrics,
         }

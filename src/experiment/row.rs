@@ -10,6 +10,7 @@
 
 use crate::evaluation::diagnostics::Diagnostics;
 use crate::evaluation::metrics::{MapScores, RouteTotals};
+use crate::mapping::config::PoseSource;
 use crate::support::error::{Error, Result};
 use crate::support::table::{self, Cell};
 use serde::{Deserialize, Serialize};
@@ -32,6 +33,10 @@ pub enum Metric {
     UpdatesMedian,
     ConflictShare,
     FitnessObserved,
+    /// Of the observed true perimeter cells, the share above 1/2.
+    WallRecall,
+    /// Of the observed true free cells, the share below 1/2.
+    FreeAccuracy,
     CrossEntropy,
     RoutesThroughObstacles,
     RouteUnobservedShare,
@@ -72,7 +77,7 @@ const fn column(
 }
 
 /// Every metric, in CSV order; `COLUMNS[m as usize].metric == m`.
-pub const COLUMNS: [Column; 11] = [
+pub const COLUMNS: [Column; 13] = [
     column(Metric::SumLen, "sum_len_m", "Σ Len (m)", 2, Kind::Real),
     column(Metric::SumAlphaD, "sum_alpha_d", "Σ α_d", 1, Kind::Real),
     column(Metric::Fitness, "fitness", "fitness", 4, Kind::Real),
@@ -103,6 +108,20 @@ pub const COLUMNS: [Column; 11] = [
         "fitness_observed",
         "fitness (observed)",
         4,
+        Kind::Real,
+    ),
+    column(
+        Metric::WallRecall,
+        "wall_recall",
+        "wall recall",
+        3,
+        Kind::Real,
+    ),
+    column(
+        Metric::FreeAccuracy,
+        "free_accuracy",
+        "free accuracy",
+        3,
         Kind::Real,
     ),
     column(
@@ -144,11 +163,13 @@ pub const PAPER_METRICS: [Metric; 4] = [
 ];
 
 /// The diagnostics (what the paper's numbers rest on).
-pub const DIAGNOSTICS: [Metric; 7] = [
+pub const DIAGNOSTICS: [Metric; 9] = [
     Metric::Coverage,
     Metric::UpdatesMedian,
     Metric::ConflictShare,
     Metric::FitnessObserved,
+    Metric::WallRecall,
+    Metric::FreeAccuracy,
     Metric::CrossEntropy,
     Metric::RoutesThroughObstacles,
     Metric::RouteUnobservedShare,
@@ -178,6 +199,8 @@ impl Metrics {
         m.set(Metric::UpdatesMedian, Some(d.updates_median));
         m.set(Metric::ConflictShare, Some(d.conflict_share));
         m.set(Metric::FitnessObserved, Some(d.fitness_observed));
+        m.set(Metric::WallRecall, Some(d.wall_recall));
+        m.set(Metric::FreeAccuracy, Some(d.free_accuracy));
         m.set(Metric::CrossEntropy, Some(d.cross_entropy));
         m.set(
             Metric::RoutesThroughObstacles,
@@ -245,11 +268,13 @@ fn bad(key: &str, s: &str) -> String {
     format!("`{key}`: not a number: `{}`", s.escape_debug())
 }
 
-/// One map of one seed: the rule (or method) it was fused with, the seed
+/// One map of one seed: the rule (or method) it was fused with, the prior
+/// its readings were fused under (`paper`, `model` or a number), the seed
 /// of its robot run, and its metrics.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ResultRow {
     pub method: String,
+    pub prior: String,
     pub seed: u64,
     pub metrics: Metrics,
 }
@@ -260,12 +285,13 @@ impl ResultRow {
     }
 }
 
-/// One combination of the run axes.
+/// One combination of the run axes: where in a sweep a row comes from.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Regime {
     pub calibrate_every: usize,
     pub iterations: usize,
     pub slip_scale: f64,
+    pub pose: PoseSource,
 }
 
 /// One rule's map of one unit of a sweep, planned with one base cost λ.
@@ -280,23 +306,26 @@ pub struct UnitRow {
 /// A key column of a results CSV: its name and its cell of a row.
 pub type Key<R> = (&'static str, fn(&R) -> Cell);
 
-/// `table1.csv` and `table2.csv`: method, seed, then every metric.
-pub const RESULT_KEYS: [Key<ResultRow>; 2] = [
+/// `table1.csv` and `table2.csv`: method, prior, seed, then every metric.
+pub const RESULT_KEYS: [Key<ResultRow>; 3] = [
     ("method", |r| Cell::Text(r.method.clone())),
+    ("prior", |r| Cell::Text(r.prior.clone())),
     ("seed", |r| Cell::Count(r.seed)),
 ];
 
 /// `regimes.csv` and a shard's `rows.csv`: the unit, its regime and λ,
-/// method, seed, then every metric.
-pub const UNIT_KEYS: [Key<UnitRow>; 7] = [
+/// method, prior, seed, then every metric.
+pub const UNIT_KEYS: [Key<UnitRow>; 9] = [
     ("unit", |r| Cell::Count(r.unit as u64)),
     ("calibrate_every", |r| {
         Cell::Count(r.regime.calibrate_every as u64)
     }),
     ("iterations", |r| Cell::Count(r.regime.iterations as u64)),
     ("slip_scale", |r| Cell::Real(r.regime.slip_scale)),
+    ("pose", |r| Cell::Text(r.regime.pose.name().into())),
     ("base_cost", |r| Cell::Real(r.base_cost)),
     ("method", |r| Cell::Text(r.row.method.clone())),
+    ("prior", |r| Cell::Text(r.row.prior.clone())),
     ("seed", |r| Cell::Count(r.row.seed)),
 ];
 
@@ -349,10 +378,14 @@ pub fn read_unit_rows(path: &Path) -> Result<Vec<UnitRow>> {
                 calibrate_every: size("calibrate_every")?,
                 iterations: size("iterations")?,
                 slip_scale: real("slip_scale")?,
+                pose: field(fields, "pose")?
+                    .parse()
+                    .map_err(|e: Error| format!("`pose`: {e}"))?,
             },
             base_cost: real("base_cost")?,
             row: ResultRow {
                 method: field(fields, "method")?.to_string(),
+                prior: field(fields, "prior")?.to_string(),
                 seed: count("seed")?,
                 metrics: Metrics::parse(fields)?,
             },
@@ -366,6 +399,7 @@ pub fn read_result_rows(path: &Path) -> Result<Vec<ResultRow>> {
         let s = field(fields, "seed")?;
         Ok(ResultRow {
             method: field(fields, "method")?.to_string(),
+            prior: field(fields, "prior")?.to_string(),
             seed: s.parse::<u64>().map_err(|_| bad("seed", s))?,
             metrics: Metrics::parse(fields)?,
         })
@@ -383,6 +417,8 @@ pub fn check_finite(path: &Path, rows: &[UnitRow]) -> Result<()> {
                 Metric::UpdatesMedian
                     | Metric::ConflictShare
                     | Metric::FitnessObserved
+                    | Metric::WallRecall
+                    | Metric::FreeAccuracy
                     | Metric::RouteUnobservedShare
             ) && v.is_nan()
             {
@@ -417,11 +453,14 @@ mod tests {
         m.set(Metric::UpdatesMedian, Some(3.0));
         m.set(Metric::ConflictShare, Some(0.25));
         m.set(Metric::FitnessObserved, Some(fitness));
+        m.set(Metric::WallRecall, Some(0.6));
+        m.set(Metric::FreeAccuracy, Some(0.97));
         m.set(Metric::CrossEntropy, Some(0.3));
         m.set(Metric::RoutesThroughObstacles, len.map(|_| 1.0));
         m.set(Metric::RouteUnobservedShare, len.map(|_| 0.1));
         ResultRow {
             method: method.into(),
+            prior: "paper".into(),
             seed,
             metrics: m,
         }
@@ -446,15 +485,15 @@ mod tests {
         let text = std::fs::read_to_string(&p).unwrap();
         assert!(
             text.starts_with(
-                "method,seed,sum_len_m,sum_alpha_d,fitness,augmented_occupancy,coverage,\
-                 updates_median,conflict_share,fitness_observed,cross_entropy,\
-                 routes_through_obstacles,route_unobserved_share\n"
+                "method,prior,seed,sum_len_m,sum_alpha_d,fitness,augmented_occupancy,coverage,\
+                 updates_median,conflict_share,fitness_observed,wall_recall,free_accuracy,\
+                 cross_entropy,routes_through_obstacles,route_unobserved_share\n"
             ),
             "{text}"
         );
-        assert!(text.contains("bayes,1,1.5,1.5,0.8,10.0,0.5,3.0,0.25,0.8,0.3,1,0.1\n"));
+        assert!(text.contains("bayes,paper,1,1.5,1.5,0.8,10.0,0.5,3.0,0.25,0.8,0.6,0.97,0.3,1,0.1\n"));
         assert!(
-            text.contains("fuzzy-dombi,1,,,0.7,10.0,0.5,3.0,0.25,0.7,0.3,,\n"),
+            text.contains("fuzzy-dombi,paper,1,,,0.7,10.0,0.5,3.0,0.25,0.7,0.6,0.97,0.3,,\n"),
             "{text}"
         );
         assert_eq!(read_result_rows(&p).unwrap(), rows);
@@ -467,6 +506,7 @@ mod tests {
             calibrate_every: 50,
             iterations: 1000,
             slip_scale: 1.0,
+            pose: PoseSource::Truth,
         };
         let mut rows = vec![UnitRow {
             unit: 3,

@@ -51,6 +51,8 @@ pub struct ShardInfo<E> {
     pub seeds: Vec<u64>,
     pub shard: Shard,
     pub files: Vec<String>,
+    /// The base rate of the model the shard ran (the `model` prior's π).
+    pub base_rate: Option<f64>,
 }
 
 /// The file of a shard folder that lists what it ran.
@@ -93,7 +95,11 @@ where
             )));
         }
         let info: ShardInfo<E> = crate::support::io::read_json(&folder.join(INFO_FILE))?;
-        if info.shard != s || info.experiment != info0.experiment || info.seeds != info0.seeds {
+        if info.shard != s
+            || info.experiment != info0.experiment
+            || info.seeds != info0.seeds
+            || info.base_rate != info0.base_rate
+        {
             return Err(Error::format(
                 folder.join(INFO_FILE),
                 format!(

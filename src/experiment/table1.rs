@@ -29,17 +29,18 @@ use super::check_unique;
 use super::pairs::PairsConfig;
 use super::report::{
     concordance, diagnostics_table, format_ci, format_value, markdown_table, means, ordering,
-    paper_values, values_of, PaperRow, PAPER_TABLE1,
+    paper_values, paper_view, prior_differences, priors, values_of, with_prior, PaperRow,
+    PAPER_TABLE1,
 };
-use super::row::{result_csv, Metrics, ResultRow, PAPER_METRICS};
+use super::row::{result_csv, Metric, Metrics, ResultRow, PAPER_METRICS};
 use crate::evaluation::diagnostics::diagnose;
-use crate::evaluation::distance::perimeter_distances;
+use crate::evaluation::metrics::perimeter_distances;
 use crate::evaluation::metrics::{route_totals, score_map};
 use crate::fusion::dempster::DempsterGrid;
 use crate::fusion::evidence::Clamp;
 use crate::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
 use crate::fusion::CellCounters;
-use crate::fusion::{EvidenceGrid, Rule};
+use crate::fusion::{EvidenceGrid, Prior, PriorChoice, Rule};
 use crate::planning::astar::{Connectivity, PlanOptions};
 use crate::planning::routes::{plan_routes, Pair};
 use crate::plot::map::{cells_to_world, plot_map, Overlay};
@@ -118,6 +119,11 @@ impl Method {
         self != Method::FuzzyDombi
     }
 
+    /// Whether the method fuses under a prior: Bayes and the PINFO rules.
+    pub fn takes_a_prior(self) -> bool {
+        matches!(self, Method::Bayes | Method::J2 | Method::J5 | Method::J6)
+    }
+
     /// The paper's Table 1 numbers (EQUATIONS.md §5), for orientation.
     pub fn paper(self) -> &'static PaperRow {
         &PAPER_TABLE1[Method::ALL.iter().position(|m| *m == self).unwrap_or(0)]
@@ -158,6 +164,9 @@ pub struct Table1Config {
     pub pairs: PairsConfig,
     /// The maps to build, in output order.
     pub methods: Vec<Method>,
+    /// The priors the Bayes and PINFO maps are fused under; for the sonar,
+    /// `model` is 1/2, the paper's ([`sonar_prior`]).
+    pub priors: Vec<PriorChoice>,
     /// Write one PNG per map (first seed).
     pub plots: bool,
 }
@@ -188,6 +197,7 @@ impl Default for Table1Config {
                 file: None,
             },
             methods: Method::ALL.to_vec(),
+            priors: vec![PriorChoice::Paper, PriorChoice::Model],
             plots: true,
         }
     }
@@ -248,6 +258,13 @@ impl Table1Config {
             ));
         }
         self.pairs.validate()?;
+        check_unique("priors", &self.priors, PriorChoice::label)?;
+        if !self.priors.contains(&PriorChoice::Paper) {
+            return Err(Error::field(
+                "priors",
+                "must include `paper`: the reproduction, which the fuzzy and Dempster–Shafer maps use",
+            ));
+        }
         check_unique("methods", &self.methods, |m| m.name().to_string())
     }
 }
@@ -260,8 +277,9 @@ enum Builder {
 }
 
 impl Builder {
-    fn new(method: Method, config: &Table1Config, len: usize) -> Builder {
-        let evidence = |rule| Builder::Evidence(EvidenceGrid::new(rule, len, config.clamp));
+    fn new(method: Method, config: &Table1Config, prior: Prior, len: usize) -> Builder {
+        let evidence =
+            |rule| Builder::Evidence(EvidenceGrid::with_prior(rule, prior, len, config.clamp));
         match method {
             Method::FuzzyMax => Builder::Fuzzy(FuzzyGrid::new(FuzzyUnion::Max, len)),
             Method::FuzzyDombi => Builder::Fuzzy(FuzzyGrid::new(
@@ -307,26 +325,51 @@ pub fn sensing_poses(arena: &Arena, config: &Table1Config, seed: u64) -> Result<
         .collect()
 }
 
-/// Builds the maps of `config.methods` for one seed (in that order), with
-/// the per-cell counters of the readings (P of eq. 33 of the default sensor
-/// model, or of the fuzzy-MAX one if it is the only method); `tick` is
-/// called once per sensing pose.
+/// The prior a choice means for the sonar model: `paper` and `model` are
+/// 1/2 (eq. 33 puts a reading that says nothing, m_O = m_E = 0, at P =
+/// 1/2: the sonar model has no base rate to correct), a number itself.
+pub fn sonar_prior(choice: &PriorChoice) -> Result<Prior> {
+    Ok(choice.resolve(Some(0.5))?)
+}
+
+/// One map of a seed: its method, its prior's label and the map.
+pub type LabelledMap = (Method, String, ProbabilityGrid);
+
+/// Builds the maps of `config.methods` for one seed (in that order) under
+/// the paper's prior, then those of the Bayes and PINFO methods under every
+/// other prior of `config.priors` (fuzzy and Dempster–Shafer fusion take no
+/// prior), all from the same readings; a prior that means 1/2 for the sonar
+/// copies the paper's maps. Also the per-cell counters of the readings (P
+/// of eq. 33 of the default sensor model, or of the fuzzy-MAX one if it is
+/// the only method); `tick` is called once per sensing pose.
 pub fn build_maps(
     arena: &Arena,
     spec: GridSpec,
     config: &Table1Config,
     seed: u64,
     mut tick: impl FnMut(),
-) -> Result<(Vec<(Method, ProbabilityGrid)>, CellCounters)> {
+) -> Result<(Vec<LabelledMap>, CellCounters)> {
     let mut counters = CellCounters::new(spec.len());
     let ring = SonarRing::new(config.sonar)?;
     let model = SensorModel::new(config.model);
     let max_model = SensorModel::new(config.model.with_k(config.fuzzy_max_k));
-    let mut builders: Vec<(Method, Builder)> = config
+    let paper = PriorChoice::Paper.label();
+    let mut builders: Vec<(Method, String, Builder)> = config
         .methods
         .iter()
-        .map(|&m| (m, Builder::new(m, config, spec.len())))
+        .map(|&m| (m, paper.clone(), Builder::new(m, config, Prior::PAPER, spec.len())))
         .collect();
+    let mut copies: Vec<(Method, String)> = Vec::new();
+    for choice in config.priors.iter().filter(|c| **c != PriorChoice::Paper) {
+        let prior = sonar_prior(choice)?;
+        for &m in config.methods.iter().filter(|m| m.takes_a_prior()) {
+            if prior.is_paper() {
+                copies.push((m, choice.label()));
+            } else {
+                builders.push((m, choice.label(), Builder::new(m, config, prior, spec.len())));
+            }
+        }
+    }
     let poses = sensing_poses(arena, config, seed)?;
     let mut noise = rng_for(seed, stream::TABLE1_SONAR_NOISE);
     let (mut update, mut max_update) = (Vec::new(), Vec::new());
@@ -340,7 +383,7 @@ pub fn build_maps(
             if needs_max {
                 max_model.local_update(&spec, &reading, &mut max_update);
             }
-            for (m, b) in builders.iter_mut() {
+            for (m, _, b) in builders.iter_mut() {
                 b.fuse(if *m == Method::FuzzyMax {
                     &max_update
                 } else {
@@ -354,18 +397,24 @@ pub fn build_maps(
         }
         tick();
     }
-    let maps = builders
+    let mut maps: Vec<LabelledMap> = builders
         .into_iter()
-        .map(|(m, b)| {
+        .map(|(m, label, b)| {
             let data = b.probabilities();
-            (m, Grid { spec, data })
+            (m, label, Grid { spec, data })
         })
         .collect();
+    for (m, label) in copies {
+        let map = maps
+            .iter()
+            .find(|(x, l, _)| *x == m && *l == paper)
+            .map(|x| x.2.clone());
+        if let Some(map) = map {
+            maps.push((m, label, map));
+        }
+    }
     Ok((maps, counters))
 }
-
-/// A route's cells (row 0 at the bottom).
-pub type Route = Vec<(usize, usize)>;
 
 /// What [`run_table1`] produced.
 #[derive(Clone, Debug)]
@@ -377,11 +426,14 @@ pub struct Table1Report {
     pub crossings: Vec<Option<usize>>,
     /// The start/goal pairs used (also in `pairs.json`).
     pub pairs: Vec<Pair>,
-    /// Every map: (method, seed, map), for `maps/<method>-seed<k>.csv`.
-    pub maps: Vec<(Method, u64, ProbabilityGrid)>,
-    /// The maps of the first seed with their routes (cells, row 0 at the
-    /// bottom; none for maps not planned on), in `config.methods` order.
-    pub first_seed: Vec<(Method, ProbabilityGrid, Vec<Route>)>,
+    /// Every map: (method, prior, seed, map), for
+    /// `maps/<method>-<prior>-seed<k>.{pgm,yaml,csv}`.
+    pub maps: Vec<(Method, String, u64, ProbabilityGrid)>,
+    /// The readings per cell of every seed, for `maps/observed-seed<k>.csv`.
+    pub observed: Vec<(u64, Grid<u32>)>,
+    /// The paper-prior maps of the first seed with their routes (cells, row
+    /// 0 at the bottom; none for maps not planned on), in `config.methods` order.
+    pub first_seed: Vec<(Method, ProbabilityGrid, Vec<Vec<(usize, usize)>>)>,
     /// The ideal map (eq. 34's reference), as probabilities.
     pub ideal: ProbabilityGrid,
     /// The text of `table1.md`.
@@ -405,18 +457,25 @@ pub fn run_table1(
     let pairs = config.pairs.pairs(&arena, spec, stream::TABLE1_PAIRS)?;
     let dist = perimeter_distances(&ideal);
 
-    progress.start(
-        (seeds.len() * (config.poses + config.methods.len())) as u64,
-        "table1",
-    );
+    let per_seed = config.methods.len()
+        + (config.priors.len() - 1) * config.methods.iter().filter(|m| m.takes_a_prior()).count();
+    progress.start((seeds.len() * (config.poses + per_seed)) as u64, "table1");
     let mut rows = Vec::new();
     let mut crossings = Vec::new();
     let mut first_seed = Vec::new();
     let mut all_maps = Vec::new();
+    let mut observed = Vec::new();
     for (k, &seed) in seeds.iter().enumerate() {
         progress.message(&format!("table1 seed {seed}"));
         let (maps, counters) = build_maps(&arena, spec, config, seed, || progress.advance(1))?;
-        for (method, map) in maps {
+        observed.push((
+            seed,
+            Grid {
+                spec,
+                data: (0..spec.len()).map(|i| counters.updates(i)).collect(),
+            },
+        ));
+        for (method, prior, map) in maps {
             let scores = score_map(&map, &ideal)?;
             let routes = if method.planned() {
                 plan_routes(&map, &pairs, &PlanOptions::connected(config.connectivity))?
@@ -428,13 +487,14 @@ pub fn run_table1(
             crossings.push(method.planned().then_some(d.routes_through_obstacles));
             rows.push(ResultRow {
                 method: method.name().to_string(),
+                prior: prior.clone(),
                 seed,
                 metrics: Metrics::of_map(totals, &scores, &d),
             });
-            all_maps.push((method, seed, map.clone()));
-            if k == 0 {
-                first_seed.push((method, map, routes));
+            if k == 0 && prior == PriorChoice::Paper.label() {
+                first_seed.push((method, map.clone(), routes));
             }
+            all_maps.push((method, prior, seed, map));
             progress.advance(1);
         }
     }
@@ -446,6 +506,7 @@ pub fn run_table1(
         crossings,
         pairs,
         maps: all_maps,
+        observed,
         first_seed,
         ideal: ideal_probabilities(&ideal),
         markdown,
@@ -484,9 +545,17 @@ impl Table1Report {
             let title = format!("Ideal map of {} (cf. Fig. 7)", arena.name);
             plot_map(&self.ideal, Some(&arena), &title, &[], &dir.join("fig07-ideal.png"))?;
         }
-        for (method, seed, map) in &self.maps {
-            let stem = format!("{}-seed{seed}", method.name());
-            crate::world::ros_map::save_map_files(map, &dir.join("maps"), &stem)?;
+        let maps_dir = dir.join("maps");
+        for (seed, counts) in &self.observed {
+            let file = maps_dir.join(format!("observed-seed{seed}.csv"));
+            io::write_string(&file, &crate::world::ros_map::counts_csv(counts))?;
+        }
+        for (method, prior, seed, map) in &self.maps {
+            let stem = format!("{}-{prior}-seed{seed}", method.name());
+            let counts = self.observed.iter().find(|(s, _)| s == seed).map(|c| &c.1);
+            let counts = counts.ok_or_else(|| Error::invalid(format!("no counts of seed {seed}")))?;
+            let file = format!("observed-seed{seed}.csv");
+            crate::world::ros_map::save_map_files(map, counts, &file, &maps_dir, &stem)?;
         }
         let csv = dir.join("table1.csv");
         io::write_atomic(&csv, &result_csv(&csv, &self.rows)?)?;
@@ -504,9 +573,11 @@ fn render_markdown(
     spec: GridSpec,
     free_cells: usize,
     pairs: &[Pair],
-    rows: &[ResultRow],
+    all_rows: &[ResultRow],
     crossings: &[Option<usize>],
 ) -> String {
+    let paper_label = PriorChoice::Paper.label();
+    let rows = &with_prior(all_rows, &paper_label);
     let table_rows: Vec<Vec<String>> = config
         .methods
         .iter()
@@ -613,10 +684,10 @@ fn render_markdown(
         .methods
         .iter()
         .filter_map(|&m| {
-            let v: Vec<f64> = rows
+            let v: Vec<f64> = all_rows
                 .iter()
                 .zip(crossings)
-                .filter(|(r, _)| r.method == m.name())
+                .filter(|(r, _)| r.method == m.name() && r.prior == paper_label)
                 .filter_map(|(_, c)| c.map(|c| c as f64))
                 .collect();
             (!v.is_empty()).then(|| format!("{} {}", m.name(), format_ci(&v, 1)))
@@ -628,5 +699,30 @@ fn render_markdown(
         pairs.len(),
         crossing.join("; ")
     ));
+    if priors(all_rows).len() > 1 {
+        let sonar_half: Vec<String> = config
+            .priors
+            .iter()
+            .filter(|c| **c != PriorChoice::Paper && sonar_prior(c).is_ok_and(|p| p.is_paper()))
+            .map(|c| format!("`{}`", c.label()))
+            .collect();
+        let mut view = paper_view();
+        view.extend([(Metric::WallRecall, 3), (Metric::FreeAccuracy, 3)]);
+        md.push_str(&format!(
+            "\nThe priors (Bayes and PINFO maps only: fuzzy and Dempster–Shafer fusion take none). \
+             For the sonar, eq. (33) puts a reading that says nothing (m_O = m_E = 0) at P = 1/2, so \
+             the sonar model has no base rate to correct: {} means 1/2 here and its maps are the paper's. \
+             Paired differences against the paper's prior, `*` where the 95 % CI excludes 0:\n\n{}",
+            if sonar_half.is_empty() { "no prior".to_string() } else { sonar_half.join(", ") },
+            prior_differences(
+                &all_rows
+                    .iter()
+                    .filter(|r| config.methods.iter().any(|m| m.name() == r.method && m.takes_a_prior()))
+                    .cloned()
+                    .collect::<Vec<_>>(),
+                &view
+            )
+        ));
+    }
     md
 }

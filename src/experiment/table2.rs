@@ -8,12 +8,12 @@
 use super::engine::{Axes, Keep, Plan, Settings};
 use super::pairs::PairsConfig;
 use super::report::{
-    diagnostics_table, markdown_table, means, ordering, paired_rows, paper_view, significant_vs,
-    summary_rows, PAPER_TABLE2,
+    diagnostics_table, markdown_table, means, ordering, paired_rows, paper_view, prior_differences,
+    prior_text, priors, significant_vs, summary_rows, with_prior, PAPER_TABLE2, PRIOR_NOTE,
 };
 use super::row::{result_csv, Metric, ResultRow, PAPER_METRICS};
 use crate::evaluation::metrics::{score_map, MapScores};
-use crate::fusion::Rule;
+use crate::fusion::{PriorChoice, Rule};
 use crate::mapping::config::{MapConfig, PoseSource};
 use crate::planning::astar::Connectivity;
 use crate::support::error::Result;
@@ -31,6 +31,10 @@ pub struct Table2Config {
     pub model: Option<PathBuf>,
     /// Fusion rules to compare; the first is the baseline of the paired differences.
     pub rules: Vec<Rule>,
+    /// The priors every rule fuses under, paired on the same readings:
+    /// `paper` (1/2, the reproduction), `model` (the model's base rate π),
+    /// or a probability.
+    pub priors: Vec<PriorChoice>,
     /// A* neighbourhood.
     pub connectivity: Connectivity,
     /// Base cost λ of the route cost Σ (λ + μ); 0 is the paper's eq. (27).
@@ -49,6 +53,7 @@ impl Default for Table2Config {
             arena: "khepera-maze".into(),
             model: None,
             rules: crate::fusion::pinfo::DEFAULT_RULES.to_vec(),
+            priors: vec![PriorChoice::Paper, PriorChoice::Model],
             connectivity: Connectivity::Eight,
             base_cost: 0.0,
             mu_floor: 0.0,
@@ -72,32 +77,41 @@ impl Table2Config {
             arena: self.arena.clone(),
             map: self.map.clone(),
             rules: self.rules.clone(),
+            priors: self.priors.clone(),
             axes: Axes::single(&self.map, vec![self.base_cost]),
             pairs: self.pairs.clone(),
             connectivity: self.connectivity,
             mu_floor: self.mu_floor,
+            routes: true,
+            checkpoints: false,
             keep: Keep::All,
         }
     }
 }
 
 /// The tables of a whole run (or of merged shards): `table2.csv`,
-/// `comparison.png` and `table2.md` in `dir`.
+/// `comparison.png` and `table2.md` in `dir`; `base_rate` is the model's π.
 pub fn write_tables(
     config: &Table2Config,
     plan: &Plan,
     seeds: &[u64],
     rows: &[ResultRow],
+    base_rate: Option<f64>,
     dir: &Path,
 ) -> Result<()> {
     let uninformed = score_map(&Grid::filled(plan.spec(), 0.5), plan.ideal())?;
     let csv = dir.join("table2.csv");
     crate::support::io::write_atomic(&csv, &result_csv(&csv, rows)?)?;
+    let labels: Vec<String> = rows
+        .iter()
+        .map(|r| format!("{} ({} prior)", r.method, r.prior))
+        .collect();
     let points: Vec<(&str, f64, f64)> = rows
         .iter()
-        .filter_map(|r| {
+        .zip(&labels)
+        .filter_map(|(r, label)| {
             Some((
-                r.method.as_str(),
+                label.as_str(),
                 r.get(Metric::SumLen)?,
                 r.get(Metric::SumAlphaD)?,
             ))
@@ -108,7 +122,7 @@ pub fn write_tables(
         "Table 2: route length vs safety (one point per seed)",
         &dir.join("comparison.png"),
     )?;
-    let md = markdown(config, seeds, rows, plan.pairs().len(), &uninformed);
+    let md = markdown(config, seeds, rows, plan.pairs().len(), &uninformed, base_rate);
     crate::support::io::write_string(&dir.join("table2.md"), &md)
 }
 
@@ -119,18 +133,44 @@ fn markdown(
     rows: &[ResultRow],
     n_pairs: usize,
     uninformed: &MapScores,
+    base_rate: Option<f64>,
 ) -> String {
     let view = paper_view();
     let headers = ["method", "Σ Len (m)", "Σ α_d", "fitness", "a_O"];
-    let mut ours = summary_rows(rows, &view);
-    ours.push(vec![
-        "uninformed (all 1/2)".into(),
-        "–".into(),
-        "–".into(),
-        format!("{:.4}", uninformed.fitness),
-        format!("{:.0}", uninformed.augmented_occupancy),
-    ]);
     let base = rows.first().map_or("", |r| r.method.as_str());
+    let mut sections = String::new();
+    for prior in priors(rows) {
+        let at = with_prior(rows, prior);
+        let mut ours = summary_rows(&at, &view);
+        ours.push(vec![
+            "uninformed (all 1/2)".into(),
+            "–".into(),
+            "–".into(),
+            format!("{:.4}", uninformed.fitness),
+            format!("{:.0}", uninformed.augmented_occupancy),
+        ]);
+        let name = prior_text(prior, base_rate);
+        sections.push_str(&format!(
+            "## Ours, {name}\n\n{}\n             ### Paired differences (same robot run per seed, only the fusion differs)\n\n{}\n             ### Diagnostics (what the scores rest on; coverage, updates and conflicts are the same for every rule)\n\n{}\n",
+            markdown_table(&headers, &ours),
+            markdown_table(&headers, &paired_rows(&at, base, &view)),
+            diagnostics_table(&at),
+        ));
+    }
+    if priors(rows).len() > 1 {
+        let mut delta = paper_view();
+        delta.extend([
+            (Metric::WallRecall, 3),
+            (Metric::FreeAccuracy, 3),
+            (Metric::CrossEntropy, 4),
+            (Metric::RoutesThroughObstacles, 1),
+        ]);
+        sections.push_str(&format!(
+            "## Between the priors (same readings per seed, only the prior differs; `*`: the 95 % CI excludes 0)\n\n{}\n",
+            prior_differences(rows, &delta)
+        ));
+    }
+    let paper_rows = with_prior(rows, priors(rows).first().copied().unwrap_or("paper"));
     let paper: Vec<Vec<String>> = PAPER_TABLE2
         .iter()
         .map(|p| {
@@ -154,8 +194,8 @@ fn markdown(
     for (note, &metric) in notes.iter().zip(&PAPER_METRICS) {
         let line = note
             .replace("{u}", &format!("{:.4}", uninformed.fitness))
-            .replacen("{}", &ordering(&means(rows, metric), true), 1)
-            .replacen("{}", &significant_vs(rows, base, metric), 1);
+            .replacen("{}", &ordering(&means(&paper_rows, metric), true), 1)
+            .replacen("{}", &significant_vs(&paper_rows, base, metric), 1);
         orderings.push_str(&format!("- {line}\n"));
     }
     format!(
@@ -163,12 +203,10 @@ fn markdown(
          Arena `{}`, {} sensing iterations, {} m cells, pose from {}, re-calibrated every {} iterations, \
          {} A* routes ({}-connected, route cost Σ (λ + μ) with λ = {}, μ floor {}), seeds {:?}. \
          Readings bounded to [{e}, 1 − {e}]; per-update clamp, an ablation: {}. \
-         Mean ± 95 % confidence interval over seeds (Student's t).\n\n\
-         ## Ours\n\n{}\n\
-         ## Paired differences (same robot run per seed, only the fusion differs)\n\n{}\n\
-         ## Diagnostics (what the scores rest on; coverage, updates and conflicts are the same for every rule)\n\n{}\n\
+         Mean ± 95 % confidence interval over seeds (Student's t). {PRIOR_NOTE}\n\n\
+         {sections}\
          ## The paper's Table 2 (real Khepera, different arena; for orientation only)\n\n{}\n\
-         ## What the orderings show\n\n{orderings}",
+         ## What the orderings show ({})\n\n{orderings}",
         config.arena,
         config.map.iterations,
         config.map.resolution,
@@ -183,10 +221,10 @@ fn markdown(
         config.mu_floor,
         seeds,
         super::report::clamp_text(config.map.clamp),
-        markdown_table(&headers, &ours),
-        markdown_table(&headers, &paired_rows(rows, base, &view)),
-        diagnostics_table(rows),
         markdown_table(&headers, &paper),
+        paper_rows
+            .first()
+            .map_or("paper".to_string(), |r| prior_text(&r.prior, base_rate)),
         e = crate::fusion::READING_EPSILON,
     )
 }

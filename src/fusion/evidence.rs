@@ -1,8 +1,17 @@
 //! The accumulating map layer: one summed measure per cell (eq. 11/15).
 //!
-//! Fusing a reading into a cell is one addition of `PINFO(P)` followed by a
-//! clamp; the probability is read on demand through the rule's inverse, so the
-//! (possibly numeric) inverse runs once per cell read, not once per reading.
+//! Fusing a reading into a cell is one addition of its evidence followed by
+//! a clamp; the probability is read on demand through the rule's inverse, so
+//! the (possibly numeric) inverse runs once per cell read, not once per
+//! reading.
+//!
+//! **Prior-corrected evidence.** With D(P) = J(1 − P) − J(P) the rule's
+//! measure (eq. 12) and a [`Prior`] (π of the evidence, P₀ the value a
+//! never-observed cell holds), a reading p adds `D(p) − D(π)` and a cell
+//! reads `P = D⁻¹(D(P₀) + Σ (D(pᵢ) − D(π)))`: a reading that says only
+//! "the base rate" (p = π) adds nothing. For Bayes (D = logit) with
+//! P₀ = π this is exactly eq. (6) with `P[OCC]` = π; the paper's
+//! convention, π = P₀ = 1/2, is eq. (11/15) unchanged.
 
 use serde::{Deserialize, Serialize};
 
@@ -63,11 +72,132 @@ impl From<Clamp> for [f64; 2] {
     }
 }
 
-/// An occupancy grid that stores `Σ PINFO(Pi)` per cell; all cells start at 0
-/// (P = 1/2, or the prior for Bayes with a prior).
+/// The prior readings are fused under: `evidence` is π, the prior the
+/// sensor model's outputs carry (a reading p adds D(p) − D(π)); `initial`
+/// is P₀, what a never-observed cell holds. See the module docs.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Prior {
+    pub evidence: f64,
+    pub initial: f64,
+}
+
+impl Prior {
+    /// The paper's convention: every reading fused as if its prior were 1/2,
+    /// cells starting at 1/2.
+    pub const PAPER: Prior = Prior {
+        evidence: 0.5,
+        initial: 0.5,
+    };
+
+    /// A sensor model's base rate π as the prior of its evidence and the
+    /// value of never-observed cells (eq. 6 with `P[OCC]` = π for Bayes).
+    pub fn of_base_rate(pi: f64) -> Result<Prior, FusionError> {
+        if !(pi > 0.0 && pi < 1.0) {
+            return Err(FusionError::InvalidPrior(pi));
+        }
+        Ok(Prior {
+            evidence: pi,
+            initial: pi,
+        })
+    }
+
+    /// Whether this is the paper's convention.
+    pub fn is_paper(&self) -> bool {
+        *self == Prior::PAPER
+    }
+}
+
+/// Which prior a run fuses under, as a user names it (`--prior`, the
+/// `priors` key of the experiments): `paper` (1/2, the paper's),
+/// `model` (the sensor model's base rate π) or a probability P (π = P₀ = P).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "PriorName", into = "PriorName")]
+pub enum PriorChoice {
+    Paper,
+    Model,
+    Value(f64),
+}
+
+/// A prior as configs write it: a name or a number.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(untagged)]
+pub enum PriorName {
+    Number(f64),
+    Name(String),
+}
+
+impl TryFrom<PriorName> for PriorChoice {
+    type Error = FusionError;
+    fn try_from(n: PriorName) -> Result<PriorChoice, FusionError> {
+        match n {
+            PriorName::Number(p) => PriorChoice::value(p),
+            PriorName::Name(s) => s.parse(),
+        }
+    }
+}
+
+impl From<PriorChoice> for PriorName {
+    fn from(c: PriorChoice) -> PriorName {
+        match c {
+            PriorChoice::Value(p) => PriorName::Number(p),
+            other => PriorName::Name(other.label()),
+        }
+    }
+}
+
+impl std::str::FromStr for PriorChoice {
+    type Err = FusionError;
+    fn from_str(s: &str) -> Result<PriorChoice, FusionError> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "paper" => Ok(PriorChoice::Paper),
+            "model" => Ok(PriorChoice::Model),
+            t => match t.parse::<f64>() {
+                Ok(p) => PriorChoice::value(p),
+                Err(_) => Err(FusionError::UnknownPrior(s.to_string())),
+            },
+        }
+    }
+}
+
+impl PriorChoice {
+    /// A fixed prior: a probability strictly between 0 and 1.
+    pub fn value(p: f64) -> Result<PriorChoice, FusionError> {
+        if p > 0.0 && p < 1.0 {
+            Ok(PriorChoice::Value(p))
+        } else {
+            Err(FusionError::InvalidPrior(p))
+        }
+    }
+
+    /// `paper`, `model` or the number, as the results' `prior` column writes it.
+    pub fn label(&self) -> String {
+        match self {
+            PriorChoice::Paper => "paper".into(),
+            PriorChoice::Model => "model".into(),
+            PriorChoice::Value(p) => format!("{p}"),
+        }
+    }
+
+    /// The prior under a model of base rate `base_rate` (`None`: the model
+    /// records none, an older model folder).
+    pub fn resolve(&self, base_rate: Option<f64>) -> Result<Prior, FusionError> {
+        match *self {
+            PriorChoice::Paper => Ok(Prior::PAPER),
+            PriorChoice::Model => Prior::of_base_rate(base_rate.ok_or(FusionError::NoBaseRate)?),
+            PriorChoice::Value(p) => Prior::of_base_rate(p),
+        }
+    }
+}
+
+/// An occupancy grid that stores the summed evidence `Σ (D(pᵢ) − D(π))`
+/// per cell; every cell starts at 0 (P = P₀).
 #[derive(Clone, Debug)]
 pub struct EvidenceGrid {
     rule: Rule,
+    /// D(π): subtracted from every reading's measure.
+    offset: f64,
+    /// The summed measure at which a cell reads P₀.
+    base: f64,
     lo: f64,
     hi: f64,
     sums: Vec<f64>,
@@ -75,11 +205,32 @@ pub struct EvidenceGrid {
 }
 
 impl EvidenceGrid {
-    /// A grid of `len` cells. `clamp: None` means no saturation at all.
+    /// A grid of `len` cells under the paper's prior (1/2). `clamp: None`
+    /// means no saturation at all.
     ///
     /// # Panics
     /// If the clamp is not `0 ≤ lo < hi ≤ 1` (see [`Clamp::new`]).
     pub fn new(rule: Rule, len: usize, clamp: Option<Clamp>) -> Self {
+        EvidenceGrid::with_prior(rule, Prior::PAPER, len, clamp)
+    }
+
+    /// A grid of `len` cells whose readings are fused under `prior`.
+    ///
+    /// # Panics
+    /// If the clamp is not `0 ≤ lo < hi ≤ 1` (see [`Clamp::new`]), or a
+    /// prior is not strictly between 0 and 1.
+    pub fn with_prior(rule: Rule, prior: Prior, len: usize, clamp: Option<Clamp>) -> Self {
+        assert!(
+            [prior.evidence, prior.initial]
+                .iter()
+                .all(|p| *p > 0.0 && *p < 1.0),
+            "invalid prior {prior:?}: need 0 < P < 1"
+        );
+        let (offset, base) = if prior.is_paper() {
+            (0.0, 0.0)
+        } else {
+            (rule.measure(prior.evidence), rule.sum_for(prior.initial))
+        };
         let (lo, hi) = match clamp {
             Some(c) => {
                 assert!(
@@ -88,12 +239,14 @@ impl EvidenceGrid {
                     c.lo,
                     c.hi
                 );
-                (rule.sum_for(c.lo), rule.sum_for(c.hi))
+                (rule.sum_for(c.lo) - base, rule.sum_for(c.hi) - base)
             }
             None => (f64::NEG_INFINITY, f64::INFINITY),
         };
         EvidenceGrid {
             rule,
+            offset,
+            base,
             lo,
             hi,
             sums: vec![0.0; len],
@@ -101,7 +254,7 @@ impl EvidenceGrid {
         }
     }
 
-    /// Eq. (11/15) for one cell: add `PINFO(p)`, then clamp.
+    /// Eq. (11/15) for one cell: add `PINFO(p) − PINFO(π)`, then clamp.
     ///
     /// - `p` NaN means "no information" and is skipped; `p` outside [0, 1] is
     ///   clamped into it first.
@@ -117,7 +270,7 @@ impl EvidenceGrid {
         if p.is_nan() {
             return;
         }
-        let m = self.rule.measure(p.clamp(0.0, 1.0));
+        let m = self.rule.measure(p.clamp(0.0, 1.0)) - self.offset;
         let cell = &mut self.sums[index];
         let mut sum = *cell + m;
         if sum.is_nan() {
@@ -128,17 +281,20 @@ impl EvidenceGrid {
         *cell = sum.clamp(self.lo, self.hi);
     }
 
-    /// P of one cell: the rule's inverse of its summed measure.
+    /// P of one cell: the rule's inverse of P₀'s measure plus its summed evidence.
     pub fn probability(&self, index: usize) -> f64 {
-        self.rule.inverse(self.sums[index])
+        self.rule.inverse(self.base + self.sums[index])
     }
 
     /// P of every cell, in cell order.
     pub fn probabilities(&self) -> Vec<f64> {
-        self.sums.iter().map(|&x| self.rule.inverse(x)).collect()
+        self.sums
+            .iter()
+            .map(|&x| self.rule.inverse(self.base + x))
+            .collect()
     }
 
-    /// The summed measure of every cell.
+    /// The summed evidence of every cell (0 for a cell never observed).
     pub fn sums(&self) -> &[f64] {
         &self.sums
     }
@@ -229,6 +385,47 @@ mod tests {
         assert!((g.probability(0) - 0.2).abs() < 1e-15);
         g.fuse(0, 1.0);
         assert!((g.probability(0) - 0.999).abs() < 1e-12);
+    }
+
+    #[test]
+    fn prior_corrected_evidence() {
+        let pi = 0.116;
+        let prior = Prior::of_base_rate(pi).unwrap();
+        let readings = [0.6, 0.05, 0.3, 0.9];
+        // Bayes with π = P₀ is eq. (6) with P[OCC] = π.
+        let mut g = EvidenceGrid::with_prior(Rule::Bayes { prior: 0.5 }, prior, 2, None);
+        readings.iter().for_each(|&p| g.fuse(1, p));
+        let eq6 = Rule::Bayes { prior: pi }.fuse(&readings).unwrap();
+        assert!((g.probability(1) - eq6).abs() < 1e-12);
+        assert!((g.probability(0) - pi).abs() < 1e-15, "never observed: P₀");
+        for rule in ALL_RULES.iter().chain(&[Rule::Pow(0.3), Rule::TBayes(0.5)]) {
+            let mut g = EvidenceGrid::with_prior(*rule, prior, 3, None);
+            // readings at the base rate add nothing
+            (0..50).for_each(|_| g.fuse(0, pi));
+            assert!((g.probability(0) - pi).abs() < 1e-9, "{}", rule.name());
+            // one reading alone reads back as itself (not for tempered Bayes)
+            g.fuse(1, 0.3);
+            if !matches!(rule, Rule::TBayes(_)) {
+                assert!((g.probability(1) - 0.3).abs() < 1e-9, "{}", rule.name());
+            }
+            // a reading above π is evidence for occupancy, below it against
+            g.fuse(2, 0.2);
+            g.fuse(2, 0.2);
+            assert!(g.probability(2) > pi + 0.05, "{}", rule.name());
+        }
+        // P₀ apart from π: never-observed cells hold P₀, readings at π keep them there
+        let half = Prior {
+            evidence: pi,
+            initial: 0.5,
+        };
+        let mut g = EvidenceGrid::with_prior(Rule::J5, half, 1, Some(DEFAULT_CLAMP));
+        assert!((g.probability(0) - 0.5).abs() < 1e-12);
+        g.fuse(0, pi);
+        assert!((g.probability(0) - 0.5).abs() < 1e-12);
+        g.fuse(0, 1.0);
+        assert!((g.probability(0) - 0.999).abs() < 1e-9, "the clamp still bounds P");
+        assert!(Prior::of_base_rate(0.0).is_err() && Prior::of_base_rate(f64::NAN).is_err());
+        assert!(Prior::PAPER.is_paper() && !prior.is_paper());
     }
 
     #[test]

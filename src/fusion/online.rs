@@ -11,7 +11,7 @@
 //! (the default in every experiment) for plain sums; readings should be
 //! bounded first ([`super::bound`]) so that every sum stays finite.
 
-use super::evidence::{Clamp, EvidenceGrid};
+use super::evidence::{Clamp, EvidenceGrid, Prior};
 use super::pinfo::Rule;
 
 /// Bit of [`CellCounters`]: the cell got a reading with P > 1/2.
@@ -92,23 +92,25 @@ pub struct OnlineFusion {
 }
 
 impl OnlineFusion {
-    /// Grids of `len` cells for `rules` (in that order). `clamp: None` means
-    /// plain sums; `Some` is the per-update clamp ablation.
+    /// Grids of `len` cells for each rule and the prior it fuses under
+    /// (in that order). `clamp: None` means plain sums; `Some` is the
+    /// per-update clamp ablation.
     ///
     /// # Panics
-    /// If the clamp is not `0 ≤ lo < hi ≤ 1` (see [`Clamp::new`]).
-    pub fn new(rules: &[Rule], len: usize, clamp: Option<Clamp>) -> Self {
+    /// If the clamp is not `0 ≤ lo < hi ≤ 1` (see [`Clamp::new`]), or a
+    /// prior is not strictly between 0 and 1.
+    pub fn new(schemes: &[(Rule, Prior)], len: usize, clamp: Option<Clamp>) -> Self {
         OnlineFusion {
-            grids: rules
+            grids: schemes
                 .iter()
-                .map(|&r| EvidenceGrid::new(r, len, clamp))
+                .map(|&(r, prior)| EvidenceGrid::with_prior(r, prior, len, clamp))
                 .collect(),
             counters: CellCounters::new(len),
         }
     }
 
-    /// Fuses one local map: reading `p[k]` into cell `cells[k]`, for every rule
-    /// (eq. 11/15), and counts it.
+    /// Fuses one local map: reading `p[k]` into cell `cells[k]`, for every
+    /// grid (eq. 11/15 with its prior), and counts it.
     ///
     /// # Panics
     /// If the slices differ in length or a cell is out of range.
@@ -133,19 +135,10 @@ impl OnlineFusion {
         &self.counters
     }
 
-    /// The rules, in order.
-    pub fn rules(&self) -> Vec<Rule> {
-        self.grids.iter().map(EvidenceGrid::rule).collect()
-    }
 
     /// P of every cell under rule number `k`.
     pub fn probabilities(&self, k: usize) -> Vec<f64> {
         self.grids[k].probabilities()
-    }
-
-    /// Bytes held per cell: 8 per rule plus the 5 of the counters.
-    pub fn bytes_per_cell(rules: usize) -> usize {
-        rules * std::mem::size_of::<f64>() + std::mem::size_of::<u32>() + 1
     }
 }
 
@@ -210,7 +203,8 @@ mod tests {
             Rule::Pow(0.3),
         ];
         let updates = random_updates(16, 400);
-        let mut f = OnlineFusion::new(&rules, 30, None);
+        let schemes: Vec<(Rule, Prior)> = rules.iter().map(|&r| (r, Prior::PAPER)).collect();
+        let mut f = OnlineFusion::new(&schemes, 30, None);
         for (cells, p) in &updates {
             f.update(cells, p);
         }
@@ -276,16 +270,16 @@ mod tests {
         let rules = [Rule::J2, Rule::Bayes { prior: 0.5 }];
         let updates = random_updates(17, 100);
         for clamp in [None, Some(crate::fusion::DEFAULT_CLAMP)] {
-            let mut f = OnlineFusion::new(&rules, 30, clamp);
+            let schemes = [(Rule::J2, Prior::PAPER), (Rule::Bayes { prior: 0.5 }, Prior::PAPER)];
+            let mut f = OnlineFusion::new(&schemes, 30, clamp);
             let mut alone = EvidenceGrid::new(Rule::Bayes { prior: 0.5 }, 30, clamp);
             for (cells, p) in &updates {
                 f.update(cells, p);
                 cells.iter().zip(p).for_each(|(&i, &v)| alone.fuse(i, v));
             }
             assert_eq!(f.probabilities(1), alone.probabilities());
-            assert_eq!(f.rules(), rules);
+            assert_eq!(f.grids()[0].rule(), rules[0]);
             assert_eq!(f.grids().len(), 2);
         }
-        assert_eq!(OnlineFusion::bytes_per_cell(4), 37);
     }
 }

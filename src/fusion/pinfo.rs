@@ -44,6 +44,12 @@ pub enum FusionError {
     /// A prior outside (0, 1).
     #[error("prior {0} is not a probability strictly between 0 and 1")]
     InvalidPrior(f64),
+    /// A prior that is not `paper`, `model` or a probability.
+    #[error("prior `{0}`: expected `paper`, `model` or a probability strictly between 0 and 1")]
+    UnknownPrior(String),
+    /// `model` prior, but the model records no base rate.
+    #[error("the model records no base rate (an older model folder): retrain it, or give the prior as a probability")]
+    NoBaseRate,
     /// A prior other than 1/2 for a rule that has none.
     #[error("rule {rule} takes no prior (only bayes accepts a prior other than 1/2), got {prior}")]
     PriorNotSupported { rule: String, prior: f64 },

@@ -19,6 +19,16 @@ pub enum PoseSource {
     Truth,
 }
 
+impl PoseSource {
+    /// `odometry` or `truth`.
+    pub fn name(self) -> &'static str {
+        match self {
+            PoseSource::Odometry => "odometry",
+            PoseSource::Truth => "truth",
+        }
+    }
+}
+
 impl std::str::FromStr for PoseSource {
     type Err = Error;
     fn from_str(s: &str) -> Result<Self> {

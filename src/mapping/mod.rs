@@ -27,6 +27,11 @@ pub trait InverseModel {
     fn radius_m(&self) -> f64;
     /// P(occupied) for each cell centre `cells` (robot frame, x forward, y left).
     fn predict(&self, ir: &IrReading, cells: &[Vec2]) -> Vec<f64>;
+    /// The base rate π of the local maps the model was trained on (the
+    /// prior its outputs carry), if it records one.
+    fn base_rate(&self) -> Option<f64> {
+        None
+    }
 }
 
 impl InverseModel for crate::model::InverseSensorModel {
@@ -35,5 +40,8 @@ impl InverseModel for crate::model::InverseSensorModel {
     }
     fn predict(&self, ir: &IrReading, cells: &[Vec2]) -> Vec<f64> {
         crate::model::InverseSensorModel::predict(self, ir, cells)
+    }
+    fn base_rate(&self) -> Option<f64> {
+        self.metadata().base_rate
     }
 }

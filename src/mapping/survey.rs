@@ -1,12 +1,14 @@
 //! A whole mapping run: every local map fused into one evidence grid per
-//! rule as soon as it is read (paper Fig. 17, "fuse cell by cell, write
-//! back"), so several rules are compared on the very same readings and
-//! memory does not grow with the iterations.
+//! rule and prior as soon as it is read (paper Fig. 17, "fuse cell by cell,
+//! write back"), so several rules are compared on the very same readings
+//! and memory does not grow with the iterations. The per-cell update
+//! counts are the map's explicit unknown state: a cell never updated is
+//! never observed, whatever P it holds.
 
 use super::config::MapConfig;
 use super::explore::explore;
 use super::InverseModel;
-use crate::fusion::{OnlineFusion, Rule};
+use crate::fusion::{OnlineFusion, Prior, Rule};
 use crate::robot::khepera::Pose;
 use crate::support::error::Result;
 use crate::world::arena::Arena;
@@ -30,29 +32,45 @@ pub struct OnlineSurvey {
 }
 
 impl OnlineSurvey {
-    /// The map of rule number `k`.
+    /// The map of scheme number `k` (rule and prior).
     pub fn map(&self, k: usize) -> ProbabilityGrid {
         Grid {
             spec: self.spec,
             data: self.fusion.probabilities(k),
         }
     }
+
+    /// How many readings every cell received (0: never observed).
+    pub fn observed(&self) -> Grid<u32> {
+        observed(self.spec, &self.fusion)
+    }
+}
+
+/// The update counts of `fusion`'s cells on `spec` (0: never observed).
+pub fn observed(spec: GridSpec, fusion: &OnlineFusion) -> Grid<u32> {
+    let c = fusion.counters();
+    Grid {
+        spec,
+        data: (0..c.len()).map(|i| c.updates(i)).collect(),
+    }
 }
 
 /// Runs [`explore`] and fuses every local map into one evidence grid per
-/// rule of `rules` as soon as it is read, then drops it, so memory does not
-/// grow with the iterations (the paths are kept only if `keep_path`).
-/// The per-update clamp is `config.clamp` (an ablation; `None` by default).
+/// rule and prior of `schemes` as soon as it is read, then drops it, so
+/// memory does not grow with the iterations (the paths are kept only if
+/// `keep_path`). After every iteration `visit` sees its number and the
+/// fusion so far (a progress bar, or maps taken at checkpoints). The
+/// per-update clamp is `config.clamp` (an ablation; `None` by default).
 pub fn survey_online<M: InverseModel>(
     arena: &Arena,
     model: &M,
     config: &MapConfig,
-    rules: &[Rule],
+    schemes: &[(Rule, Prior)],
     keep_path: bool,
-    mut progress: impl FnMut(usize),
+    mut visit: impl FnMut(usize, &OnlineFusion),
 ) -> Result<OnlineSurvey> {
     let len = config.grid_spec(arena)?.len();
-    let mut fusion = OnlineFusion::new(rules, len, config.clamp);
+    let mut fusion = OnlineFusion::new(schemes, len, config.clamp);
     let (mut true_path, mut estimated_path, mut fused_cells) = (Vec::new(), Vec::new(), 0u64);
     let stats = explore(arena, model, config, |it, s| {
         fusion.update(s.cells, s.p);
@@ -61,7 +79,7 @@ pub fn survey_online<M: InverseModel>(
             true_path.push(s.true_pose);
             estimated_path.push(s.pose);
         }
-        progress(it);
+        visit(it, &fusion);
     })?;
     Ok(OnlineSurvey {
         spec: stats.spec,
@@ -123,9 +141,9 @@ mod tests {
                 &arena,
                 &Constant(0.3),
                 &config,
-                &[Rule::Bayes { prior: 0.5 }],
+                &[(Rule::Bayes { prior: 0.5 }, Prior::PAPER)],
                 true,
-                |_| {},
+                |_, _| {},
             )
             .unwrap();
             let map = run.map(0);

@@ -6,6 +6,7 @@
 use super::plain::{PlainModel, PlainNet};
 use super::features::{LocalMapSpec, N_INPUTS};
 use super::network::{inference_device, InverseSensorNet};
+use super::metadata::METADATA_OLDEST;
 use super::{ModelMetadata, METADATA_FILE, METADATA_VERSION};
 use crate::support::error::{Error, Result};
 use crate::world::geometry::Vec2;
@@ -44,11 +45,13 @@ impl InverseSensorModel {
         // than by its first missing field.
         let value: serde_json::Value = io::read_json(&meta_path)?;
         let found = value.get("format_version").and_then(|v| v.as_u64());
-        io::check_version(
-            &meta_path,
-            found.map_or(0, |v| u32::try_from(v).unwrap_or(u32::MAX)),
-            METADATA_VERSION,
-        )
+        let found = found.map_or(0, |v| u32::try_from(v).unwrap_or(u32::MAX));
+        let version = if (METADATA_OLDEST..=METADATA_VERSION).contains(&found) {
+            found
+        } else {
+            METADATA_VERSION
+        };
+        io::check_version(&meta_path, found, version)
         .map_err(|e| match e {
             Error::Format { path, message } => Error::Format {
                 path,

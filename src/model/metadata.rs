@@ -16,7 +16,11 @@ pub const CURVE_CSV: &str = "curve.csv";
 pub const CURVE_PNG: &str = "curve.png";
 
 /// Version of `metadata.json` (2: hidden layers, input scaling, evaluation scores).
-pub const METADATA_VERSION: u32 = 2;
+pub const METADATA_VERSION: u32 = 3;
+
+/// The oldest `metadata.json` version this build loads: version 2 lacks
+/// `base_rate`, so only an explicit prior can map with such a model.
+pub const METADATA_OLDEST: u32 = 2;
 
 /// `metadata.json` of a model folder.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -26,7 +30,7 @@ pub struct ModelMetadata {
     /// Units of each hidden layer (`[10]`: the paper's 12-10-1); checked
     /// against the architecture and the model file's weights on load.
     pub hidden_layers: Vec<usize>,
-    /// A reference learner ([`reference`]): for comparison only, never for mapping.
+    /// A reference learner ([`super::reference`]): a wider network trained in mini-batches.
     #[serde(default)]
     pub reference: bool,
     /// The reference run's own settings (batch, Adam steps, …).
@@ -53,6 +57,11 @@ pub struct ModelMetadata {
     /// Scores on the held-out points ([`evaluate`]).
     pub validation: Option<Report>,
     pub validation_points: Vec<usize>,
+    /// The base rate π of the training local maps (version 3; `None` in
+    /// older folders): the prior the outputs carry, which prior-corrected
+    /// fusion subtracts.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub base_rate: Option<f64>,
     pub dataset: DatasetInfo,
 }
 
@@ -80,6 +89,7 @@ impl ModelMetadata {
             validation_mse: o.validation.as_ref().map(|v| v.overall.mse),
             validation: o.validation.clone(),
             validation_points: o.validation_points.clone(),
+            base_rate: Some(o.base_rate),
             dataset: o.dataset.clone(),
         }
     }

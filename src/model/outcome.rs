@@ -24,6 +24,9 @@ pub struct TrainOutcome {
     pub validation: Option<Report>,
     /// Ids of the held-out points.
     pub validation_points: Vec<usize>,
+    /// The base rate π of the training local maps (the occupied share of
+    /// the scored cells): the prior the network's outputs carry.
+    pub base_rate: f64,
     pub config: TrainConfig,
     /// Units of each hidden layer (`[config.hidden]` for online training).
     pub hidden_layers: Vec<usize>,

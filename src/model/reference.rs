@@ -2,7 +2,7 @@
 //! with Adam on mini-batches of the same (sample, cell) pairs as the
 //! paper's online 12-10-1, until its learning rate has annealed to 0. It
 //! shows what the data allows, and so what the paper's small network and
-//! online training cost. For comparison only: it is never used for mapping.
+//! online training cost. Its folder maps like any model's.
 //!
 //! Same seed ⇒ the same held-out points as [`super::training`] (the split
 //! uses the same stream), so the two validation scores are comparable.
@@ -96,6 +96,7 @@ pub fn train_reference(
         steps_per_second: config.steps as f64 / seconds.max(1e-9),
         validation,
         validation_points: val_points,
+        base_rate: data.base_rate(&train_pool),
         config: config.as_train_config(),
         hidden_layers: config.hidden.clone(),
         reference: Some(config.clone()),

@@ -82,6 +82,20 @@ impl<'a> Samples<'a> {
         f32::from(u8::from(self.label(s, c)))
     }
 
+    /// The base rate π of the training local maps: the occupied share of
+    /// the scored cells (outside the robot's body) over every sample of
+    /// `pool`. The network's outputs are posteriors under this prior.
+    pub(crate) fn base_rate(&self, pool: &[usize]) -> f64 {
+        let scored: Vec<usize> = (0..self.cells.len())
+            .filter(|&c| self.cells[c].norm() >= BODY_RADIUS)
+            .collect();
+        let occupied: usize = pool
+            .iter()
+            .map(|&s| scored.iter().filter(|&&c| self.label(s, c)).count())
+            .sum();
+        occupied as f64 / (pool.len() * scored.len()).max(1) as f64
+    }
+
     /// A random (sample of `pool`, cell) pair.
     pub(crate) fn draw(&self, pool: &[usize], rng: &mut ChaCha8Rng) -> (usize, usize) {
         (

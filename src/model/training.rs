@@ -119,6 +119,7 @@ pub fn train_arenas(
         steps_per_second: steps as f64 / seconds.max(1e-9),
         validation,
         validation_points: val_points,
+        base_rate: data.base_rate(&train_pool),
         config: config.clone(),
         hidden_layers: vec![config.hidden],
         reference: None,

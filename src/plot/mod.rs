@@ -4,7 +4,8 @@
 //!
 //! Files in dependency order: [`arena`] → [`map`] → [`ir`] → [`pinfo`] →
 //! [`calibration`] → [`local_maps`] → [`evaluate`] → [`training`] →
-//! [`experiment`] → [`frontier`]; each also uses this folder's helpers.
+//! [`experiment`] → [`frontier`] → [`persistence`]; each also uses this
+//! folder's helpers.
 
 pub mod arena;
 pub mod calibration;
@@ -14,6 +15,7 @@ pub mod frontier;
 pub mod ir;
 pub mod local_maps;
 pub mod map;
+pub mod persistence;
 pub mod pinfo;
 pub mod training;
 

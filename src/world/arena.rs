@@ -115,6 +115,43 @@ impl Arena {
         d
     }
 
+    /// The clearance of the segment from `a` to `b`: the smallest distance
+    /// from any point of it to a wall or obstacle surface, 0 where it
+    /// touches, crosses or lies in one. A disc of radius r swept along the
+    /// segment hits nothing iff this exceeds r. Exact for vector arenas;
+    /// raster arenas are sampled every quarter cell.
+    pub fn segment_clearance(&self, a: Vec2, b: Vec2) -> f64 {
+        if self.is_occupied(a) || self.is_occupied(b) {
+            return 0.0;
+        }
+        if let Some(r) = &self.raster {
+            let step = r.grid.spec.resolution / 4.0;
+            let n = ((b - a).norm() / step).ceil().max(1.0) as usize;
+            return (0..=n)
+                .map(|k| {
+                    let p = a + (b - a) * (k as f64 / n as f64);
+                    if self.is_occupied(p) {
+                        0.0
+                    } else {
+                        raster_clearance(r, p, self.size)
+                    }
+                })
+                .fold(f64::INFINITY, f64::min);
+        }
+        let seg = Segment::new(a, b);
+        let mut d = self
+            .edges
+            .iter()
+            .map(|(e, _)| e.distance_to_segment(&seg))
+            .fold(f64::INFINITY, f64::min);
+        for o in &self.obstacles {
+            if let Shape::Circle { center, radius } = o.shape {
+                d = d.min((seg.distance_to(center) - radius).max(0.0));
+            }
+        }
+        d
+    }
+
     /// Whether a disc (the robot's body) overlaps any wall or obstacle.
     pub fn disc_collides(&self, center: Vec2, radius: f64) -> bool {
         self.is_occupied(center) || self.clearance(center) < radius
@@ -247,6 +284,13 @@ mod tests {
             .unwrap();
         assert!((wall.distance - 0.9).abs() < 1e-12 && wall.reflectance == 1.0);
         assert!(a.disc_collides(Vec2::new(0.5, 0.62), 0.0275));
+        // a segment passing the circle at 0.15 from its centre clears it by 0.05
+        let c = a.segment_clearance(Vec2::new(0.2, 0.65), Vec2::new(0.8, 0.65));
+        assert!((c - 0.05).abs() < 1e-12, "{c}");
+        // one through it touches it; one along the top wall clears it by 0.02
+        assert_eq!(a.segment_clearance(Vec2::new(0.2, 0.5), Vec2::new(0.8, 0.5)), 0.0);
+        let top = a.segment_clearance(Vec2::new(0.1, 0.98), Vec2::new(0.2, 0.98));
+        assert!((top - 0.02).abs() < 1e-12, "{top}");
         assert!(!a.disc_collides(Vec2::new(0.5, 0.65), 0.0275));
     }
 }

@@ -248,7 +248,7 @@ mod tests {
         let spec = a.grid_spec(0.0025, 0);
         let ideal = ideal_probabilities(&a.ideal_map(spec));
         let dir = tempfile::tempdir().unwrap();
-        crate::world::ros_map::save_map(&ideal, dir.path(), "maze").unwrap();
+        crate::world::ros_map::save_map(&ideal, None, dir.path(), "maze").unwrap();
         let r = Arena::load(dir.path().join("maze.yaml").to_str().unwrap()).unwrap();
         assert!(r.raster.is_some());
         for (p, dir) in [

@@ -118,6 +118,18 @@ impl Segment {
         (self.a + e * t - p).norm()
     }
 
+    /// Shortest distance between two segments: 0 if they cross or touch,
+    /// else the smallest endpoint-to-segment distance.
+    pub fn distance_to_segment(&self, o: &Segment) -> f64 {
+        if self.intersects(o) {
+            return 0.0;
+        }
+        self.distance_to(o.a)
+            .min(self.distance_to(o.b))
+            .min(o.distance_to(self.a))
+            .min(o.distance_to(self.b))
+    }
+
     /// Whether two segments properly cross or touch (shared endpoints count).
     pub fn intersects(&self, o: &Segment) -> bool {
         let d1 = orient(o.a, o.b, self.a);

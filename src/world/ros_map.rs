@@ -1,6 +1,14 @@
 //! The ROS `map_server` file format (`map.yaml` + PGM, and PNG images from
 //! other tools): reading maps with every size checked before decoding, and
 //! writing them as nav2/RViz read them, beside a full-precision CSV.
+//!
+//! **Unknown cells.** A map saved with its per-cell reading counts is
+//! written in `mode: trinary` (nav2 reads a pixel between its thresholds as
+//! unknown): a never-observed cell is pixel 205, as nav2's map_saver writes
+//! unknown; an observed cell is round(255·(1 − P)), nudged off 205. The
+//! YAML names the counts file (`irmodel_observed: <file>`, a key map_server
+//! ignores), which also tells this reader that the pixels hold graded P.
+//! Maps of other tools are read as map_server reads them.
 
 use crate::support::error::{Error, Result};
 use crate::support::io;
@@ -36,7 +44,18 @@ pub struct MapYaml {
     pub free_thresh: f64,
     #[serde(default = "default_mode")]
     pub mode: MapMode,
+    /// irmodel's own key: the file of per-cell reading counts beside the
+    /// map (pixels are then graded P, and 205 is a never-observed cell).
+    #[serde(default)]
+    pub irmodel_observed: Option<String>,
+    /// irmodel's own key: the P a never-observed cell holds in the map
+    /// (its initial value); read into unknown cells instead of 1/2.
+    #[serde(default)]
+    pub irmodel_unknown_p: Option<f64>,
 }
+
+/// The pixel nav2's map_saver writes for an unknown cell.
+pub const UNKNOWN_PIXEL: u8 = 205;
 
 fn default_occupied() -> f64 {
     0.65
@@ -48,10 +67,17 @@ fn default_mode() -> MapMode {
     MapMode::Trinary
 }
 
-/// A map read from disk: probabilities plus the thresholds the file declared.
+/// A map read from disk: probabilities (on unknown cells the map's own
+/// initial value when it records one, else 1/2), which
+/// cells the file marks unknown, the reading counts when the map names its
+/// counts file, and the thresholds the file declared.
 #[derive(Clone, Debug)]
 pub struct LoadedMap {
     pub grid: ProbabilityGrid,
+    /// Cells the file marks unknown (never observed).
+    pub unknown: Vec<bool>,
+    /// Readings per cell, for maps saved with their counts.
+    pub observed: Option<Grid<u32>>,
     pub occupied_thresh: f64,
     pub free_thresh: f64,
 }
@@ -69,6 +95,8 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
     let mut occupied = default_occupied();
     let mut free = default_free();
     let mut mode = default_mode();
+    let mut irmodel_observed = None;
+    let mut irmodel_unknown_p = None;
     let mut seen: Vec<(String, usize)> = Vec::new();
     for (n, raw) in text.lines().enumerate() {
         let line = raw.split('#').next().unwrap_or("").trim();
@@ -133,6 +161,21 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
                     _ => return Err(err("`mode` expects trinary, scale or raw")),
                 }
             }
+            "irmodel_observed" => {
+                if value.is_empty() || value.contains(['/', '\\']) || value.starts_with('.') {
+                    return Err(err(
+                        "`irmodel_observed` expects a file name beside the YAML",
+                    ));
+                }
+                irmodel_observed = Some(value.to_string())
+            }
+            "irmodel_unknown_p" => {
+                let p = number(value)?;
+                if !(0.0..=1.0).contains(&p) {
+                    return Err(err("`irmodel_unknown_p` expects a probability in [0, 1]"));
+                }
+                irmodel_unknown_p = Some(p)
+            }
             _ => {} // other keys (e.g. nav2's) are ignored, as map_server does
         }
     }
@@ -159,6 +202,8 @@ pub fn parse_map_yaml(path: &Path, text: &str) -> Result<MapYaml> {
         occupied_thresh: occupied,
         free_thresh: free,
         mode,
+        irmodel_observed,
+        irmodel_unknown_p,
     })
 }
 
@@ -351,39 +396,108 @@ pub fn load_map(yaml_path: &Path) -> Result<LoadedMap> {
         meta.resolution,
         Vec2::new(meta.origin[0], meta.origin[1]),
     )?;
+    let ours = meta.irmodel_observed.is_some();
     let mut grid = Grid::filled(spec, 0.5);
+    let mut unknown = vec![false; spec.len()];
     for row in 0..spec.height {
         for col in 0..spec.width {
             let v = img.pixels[spec.index(col, spec.image_row(row))];
             let frac = f64::from(v) / f64::from(img.max);
             let p = if meta.negate == 1 { frac } else { 1.0 - frac };
             let value = match meta.mode {
-                MapMode::Scale => p,
+                _ if ours => (img.max != 255 || v != u32::from(UNKNOWN_PIXEL)).then_some(p),
+                MapMode::Scale => Some(p),
                 MapMode::Trinary => {
                     if p > meta.occupied_thresh {
-                        1.0
+                        Some(1.0)
                     } else if p < meta.free_thresh {
-                        0.0
+                        Some(0.0)
                     } else {
-                        0.5
+                        None
                     }
                 }
-                MapMode::Raw => {
-                    if v <= 100 {
-                        f64::from(v) / 100.0
-                    } else {
-                        0.5
-                    }
-                }
+                MapMode::Raw => (v <= 100).then(|| f64::from(v) / 100.0),
             };
-            grid.data[spec.index(col, row)] = value;
+            let i = spec.index(col, row);
+            match value {
+                Some(p) => grid.data[i] = p,
+                None => unknown[i] = true,
+            }
         }
     }
+    let observed = match &meta.irmodel_observed {
+        Some(name) => {
+            let path = yaml_path.parent().unwrap_or(Path::new(".")).join(name);
+            let counts = read_counts(&path, spec)?;
+            // The counts are the unknown state: they win over the pixels.
+            let initial = meta.irmodel_unknown_p.unwrap_or(0.5);
+            for (i, &n) in counts.data.iter().enumerate() {
+                unknown[i] = n == 0;
+                if n == 0 {
+                    grid.data[i] = initial;
+                }
+            }
+            Some(counts)
+        }
+        None => None,
+    };
     Ok(LoadedMap {
         grid,
+        unknown,
+        observed,
         occupied_thresh: meta.occupied_thresh,
         free_thresh: meta.free_thresh,
     })
+}
+
+/// Reads a counts file written by [`counts_csv`] for a grid of `spec`:
+/// the same shape and row order as the map, one non-negative integer per
+/// cell; errors name the file and the line.
+pub fn read_counts(path: &Path, spec: GridSpec) -> Result<Grid<u32>> {
+    let text = io::read_string(path)?;
+    let mut data = vec![0u32; spec.len()];
+    let mut rows = 0;
+    for (n, line) in text.lines().enumerate() {
+        if rows == spec.height {
+            return Err(Error::format(
+                path,
+                format!("line {}: more than the map's {} rows", n + 1, spec.height),
+            ));
+        }
+        let fields: Vec<&str> = line.split(',').collect();
+        if fields.len() != spec.width {
+            return Err(Error::format(
+                path,
+                format!(
+                    "line {}: {} values, expected the map's width {}",
+                    n + 1,
+                    fields.len(),
+                    spec.width
+                ),
+            ));
+        }
+        let row = spec.image_row(rows);
+        for (col, f) in fields.iter().enumerate() {
+            data[spec.index(col, row)] = f.trim().parse::<u32>().map_err(|_| {
+                Error::format(
+                    path,
+                    format!(
+                        "line {}: `{}` is not a count (a non-negative integer)",
+                        n + 1,
+                        f.escape_debug()
+                    ),
+                )
+            })?;
+        }
+        rows += 1;
+    }
+    if rows != spec.height {
+        return Err(Error::format(
+            path,
+            format!("{rows} rows, expected the map's height {}", spec.height),
+        ));
+    }
+    Ok(Grid { spec, data })
 }
 
 /// The 8-bit grey level ROS uses for probability `p`: round(255·(1 − p)).
@@ -393,9 +507,36 @@ pub fn pixel_of(p: f64) -> u8 {
     (255.0 * (1.0 - p)).round() as u8
 }
 
-/// Writes `<dir>/<stem>.pgm` and `<dir>/<stem>.yaml` (mode: scale), atomically.
-pub fn save_map(grid: &ProbabilityGrid, dir: &Path, stem: &str) -> Result<()> {
+/// The pixel of an observed cell: [`pixel_of`], moved off the unknown
+/// value 205 to the side of nav2's free threshold (0.196) P lies on.
+pub fn observed_pixel(p: f64) -> u8 {
+    match pixel_of(p) {
+        UNKNOWN_PIXEL if p < 0.196 => UNKNOWN_PIXEL + 1,
+        UNKNOWN_PIXEL => UNKNOWN_PIXEL - 1,
+        v => v,
+    }
+}
+
+/// Writes `<dir>/<stem>.pgm` and `<dir>/<stem>.yaml` atomically. Without
+/// `counts`: every pixel is P, `mode: scale`. With `counts` (the readings
+/// of every cell, written as `<counts_file>` beside by the caller): never
+/// observed cells are 205 and `mode: trinary`, so nav2 reads them unknown.
+pub fn save_map(
+    grid: &ProbabilityGrid,
+    counts: Option<(&Grid<u32>, &str)>,
+    dir: &Path,
+    stem: &str,
+) -> Result<()> {
     let spec = grid.spec;
+    if let Some((c, _)) = counts {
+        if c.spec.len() != spec.len() || c.data.len() != spec.len() {
+            return Err(Error::invalid(format!(
+                "{stem}: {} counts for a map of {} cells",
+                c.data.len(),
+                spec.len()
+            )));
+        }
+    }
     let mut pgm = format!(
         "P5\n# irmodel occupancy map\n{} {}\n255\n",
         spec.width, spec.height
@@ -404,15 +545,46 @@ pub fn save_map(grid: &ProbabilityGrid, dir: &Path, stem: &str) -> Result<()> {
     for img_row in 0..spec.height {
         let row = spec.image_row(img_row);
         for col in 0..spec.width {
-            pgm.push(pixel_of(grid.data[spec.index(col, row)]));
+            let i = spec.index(col, row);
+            pgm.push(match counts {
+                None => pixel_of(grid.data[i]),
+                Some((c, _)) if c.data[i] == 0 => UNKNOWN_PIXEL,
+                Some(_) => observed_pixel(grid.data[i]),
+            });
         }
     }
     io::write_atomic(&dir.join(format!("{stem}.pgm")), &pgm)?;
+    let tail = match counts {
+        None => "mode: scale\n".to_string(),
+        Some((c, file)) => {
+            // What a never-observed cell holds (its initial value), if any is.
+            let initial = c.data.iter().position(|&n| n == 0).map(|i| grid.data[i]);
+            format!(
+                "mode: trinary\n# irmodel: pixels are round(255·(1 − P)) for observed cells and 205 for cells never observed; {file} counts the readings of every cell\nirmodel_observed: {file}\n{}",
+                initial.map_or(String::new(), |p| format!("irmodel_unknown_p: {p}\n"))
+            )
+        }
+    };
     let yaml = format!(
-        "image: {stem}.pgm\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\nmode: scale\n",
+        "image: {stem}.pgm\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\noccupied_thresh: 0.65\nfree_thresh: 0.196\n{tail}",
         spec.resolution, spec.origin.x, spec.origin.y
     );
     io::write_string(&dir.join(format!("{stem}.yaml")), &yaml)
+}
+
+/// Counts as CSV: the shape and row order of [`to_csv`], one integer per cell.
+pub fn counts_csv(counts: &Grid<u32>) -> String {
+    let spec = counts.spec;
+    let mut out = String::with_capacity(spec.len() * 3);
+    for img_row in 0..spec.height {
+        let row = spec.image_row(img_row);
+        let line: Vec<String> = (0..spec.width)
+            .map(|col| counts.data[spec.index(col, row)].to_string())
+            .collect();
+        out.push_str(&line.join(","));
+        out.push('\n');
+    }
+    out
 }
 
 /// The probabilities as CSV at full precision: one line per grid row, top row first.
@@ -430,10 +602,17 @@ pub fn to_csv(grid: &ProbabilityGrid) -> String {
     out
 }
 
-/// A map as `dir/<stem>.pgm` + `.yaml` (ROS, [`save_map`]) and `.csv`
-/// (full precision, [`to_csv`]).
-pub fn save_map_files(grid: &ProbabilityGrid, dir: &Path, stem: &str) -> Result<()> {
-    save_map(grid, dir, stem)?;
+/// A map as `dir/<stem>.pgm` + `.yaml` (ROS, [`save_map`], its unknown
+/// cells from `counts`, which the caller writes as `counts_file` in `dir`)
+/// and `.csv` (full precision, [`to_csv`]).
+pub fn save_map_files(
+    grid: &ProbabilityGrid,
+    counts: &Grid<u32>,
+    counts_file: &str,
+    dir: &Path,
+    stem: &str,
+) -> Result<()> {
+    save_map(grid, Some((counts, counts_file)), dir, stem)?;
     io::write_string(&dir.join(format!("{stem}.csv")), &to_csv(grid))
 }
 
@@ -457,7 +636,7 @@ mod tests {
         g.data[0] = 0.0;
         g.data[5] = 1.0;
         g.data[11] = 0.3;
-        save_map(&g, dir.path(), "map").unwrap();
+        save_map(&g, None, dir.path(), "map").unwrap();
         let back = load_map(&dir.path().join("map.yaml")).unwrap();
         assert_eq!(back.grid.spec, g.spec);
         for (a, b) in g.data.iter().zip(&back.grid.data) {

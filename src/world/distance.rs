@@ -1,27 +1,24 @@
-//! The exact Euclidean distance transform to the perimeter cells of the
-//! true ideal map: d_min of the safety measure (eq. 36), computed once per
-//! ideal map and reused for every route.
+//! The exact Euclidean distance transform of a grid: for every cell centre,
+//! the distance to the nearest site cell's centre. The safety measure
+//! (eq. 36) takes it to the true perimeter, the costmap's inflation to the
+//! lethal cells of a fused map.
 
-use crate::world::grid::Grid;
-use crate::world::ideal::CellClass;
+use crate::world::grid::{Grid, GridSpec};
 
-/// Exact Euclidean distance transform to the Perimeter cells, in metres,
-/// by Felzenszwalb & Huttenlocher's two 1-D squared-distance passes
-/// (columns, then rows): O(cells), exact for centre-to-centre distances.
-pub fn perimeter_distances(ideal: &Grid<CellClass>) -> Grid<f64> {
-    let spec = ideal.spec;
+/// Distance **in metres** from every cell centre of `spec` to the nearest
+/// cell with `site[i]` (0 on sites, +∞ everywhere if there is none), by
+/// Felzenszwalb & Huttenlocher's two 1-D squared-distance passes (columns,
+/// then rows): O(cells), exact for centre-to-centre distances.
+///
+/// # Panics
+/// If `site` does not have one entry per cell.
+pub fn distance_transform(spec: GridSpec, site: &[bool]) -> Grid<f64> {
+    assert_eq!(site.len(), spec.len(), "one site flag per cell");
     let (w, h) = (spec.width, spec.height);
     // Squared distance in cells²: 0 on sites, +∞ elsewhere.
-    let mut sq: Vec<f64> = ideal
-        .data
+    let mut sq: Vec<f64> = site
         .iter()
-        .map(|&c| {
-            if c == CellClass::Perimeter {
-                0.0
-            } else {
-                f64::INFINITY
-            }
-        })
+        .map(|&s| if s { 0.0 } else { f64::INFINITY })
         .collect();
     let mut line_in = Vec::with_capacity(w.max(h));
     let mut line_out = vec![0.0; w.max(h)];
@@ -97,10 +94,8 @@ impl Envelope {
 mod tests {
     use super::*;
     use crate::world::geometry::Vec2;
-    use crate::world::grid::GridSpec;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
-    use CellClass::{Free as F, Inside as I, Perimeter as P};
 
     fn spec(width: usize, height: usize, resolution: f64) -> GridSpec {
         GridSpec {
@@ -111,10 +106,9 @@ mod tests {
         }
     }
 
-    fn brute_force(ideal: &Grid<CellClass>) -> Grid<f64> {
-        let s = ideal.spec;
+    fn brute_force(s: GridSpec, site: &[bool]) -> Grid<f64> {
         let sites: Vec<(usize, usize)> = (0..s.len())
-            .filter(|&i| ideal.data[i] == P)
+            .filter(|&i| site[i])
             .map(|i| s.col_row(i))
             .collect();
         let data = (0..s.len())
@@ -137,16 +131,9 @@ mod tests {
         for _ in 0..300 {
             let s = spec(rng.random_range(1..=25), rng.random_range(1..=25), 0.005);
             let share = [0.0, 0.01, 0.1, 0.5][rng.random_range(0..4)];
-            let data = (0..s.len())
-                .map(|_| match rng.random_range(0..3) {
-                    _ if rng.random_bool(share) => P,
-                    0 => I,
-                    _ => F,
-                })
-                .collect();
-            let ideal = Grid { spec: s, data };
-            let fast = perimeter_distances(&ideal);
-            let slow = brute_force(&ideal);
+            let site: Vec<bool> = (0..s.len()).map(|_| rng.random_bool(share)).collect();
+            let fast = distance_transform(s, &site);
+            let slow = brute_force(s, &site);
             for (a, b) in fast.data.iter().zip(&slow.data) {
                 assert!(a == b || (a - b).abs() < 1e-12, "{a} vs {b}");
             }
@@ -155,12 +142,12 @@ mod tests {
 
     #[test]
     fn distances_on_a_hand_case() {
-        // One row of 4 cells of 5 cm, perimeter at col 0 and a second one at
-        // (3, 2) two rows up: distances in metres.
-        let mut ideal = Grid::filled(spec(4, 3, 0.05), F);
-        ideal.data[0] = P;
-        ideal.data[ideal.spec.index(3, 2)] = P;
-        let d = perimeter_distances(&ideal);
+        // 4 × 3 cells of 5 cm, sites at (0, 0) and (3, 2): distances in metres.
+        let s = spec(4, 3, 0.05);
+        let mut site = vec![false; s.len()];
+        site[0] = true;
+        site[s.index(3, 2)] = true;
+        let d = distance_transform(s, &site);
         assert_eq!(*d.get(0, 0), 0.0);
         assert!((*d.get(1, 0) - 0.05).abs() < 1e-15);
         // (2, 0): to (0, 0) is 2 cells, to (3, 2) is √5 cells → 0.10 m.
@@ -169,7 +156,7 @@ mod tests {
         assert!((*d.get(3, 0) - 0.10).abs() < 1e-15);
         // (1, 2): √5 cells from (0, 0), 2 from (3, 2) → 0.10 m.
         assert!((*d.get(1, 2) - 0.10).abs() < 1e-15);
-        let none = perimeter_distances(&Grid::filled(spec(3, 2, 0.1), F));
+        let none = distance_transform(spec(3, 2, 0.1), &[false; 6]);
         assert!(none.data.iter().all(|d| *d == f64::INFINITY));
     }
 }
