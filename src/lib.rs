@@ -15,7 +15,7 @@
 //!
 //! <!-- layers -->
 //! `support`, `world`, `robot`, `calibration`, `data`, `model`, `fusion`,
-//! `mapping`, `planning`, `evaluation`, `plot`, `experiment`, `commands`
+//! `planning`, `mapping`, `evaluation`, `plot`, `experiment`, `commands`
 //! <!-- /layers -->
 //!
 //! - `support`: plumbing (errors, limits, atomic I/O, staged output
@@ -28,8 +28,9 @@
 //! - `model`: the inverse sensor model (burn);
 //! - `fusion`: Bayes, the pseudo-information rules, fuzzy and
 //!   Dempster–Shafer fusion;
-//! - `mapping`: the Fig. 17 loop;
-//! - `planning`: A* and the routes of start/goal pairs;
+//! - `planning`: A* on the probabilistic grid, the navigation costmap, the
+//!   routes of start/goal pairs;
+//! - `mapping`: the Fig. 17 loop, Braitenberg or frontier exploration;
 //! - `evaluation`: eqs. (34)–(36), coverage, diagnostics, statistics;
 //! - `plot`: PNG figures;
 //! - `experiment`: Table 1, Table 2 and the studies built on the sweep

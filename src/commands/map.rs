@@ -1,6 +1,7 @@
 //! `irmodel map`: explore, sense, predict, fuse (the paper's Fig. 17);
 //! writes `map.pgm`/`map.yaml` (ROS map_server; never-observed cells
 //! unknown), `map.csv`, `observed.csv` (readings per cell), `map.png`,
+//! `coverage.csv`/`coverage.png` (coverage against iterations),
 //! `trajectory.csv`, `run.json` and `timing.json`.
 
 use super::{model_dir, model_or_default};
@@ -10,8 +11,10 @@ use crate::support::error::{Error, Result};
 use crate::fusion::Rule;
 use crate::world::geometry::Vec2;
 use crate::robot::khepera::Pose;
-use crate::mapping::config::{MapConfig, PoseSource};
+use crate::mapping::config::{ExplorePolicy, MapConfig, PoseSource};
+use crate::plot::curves::{Axes as PlotAxes, Curve};
 use crate::plot::map::Overlay;
+use crate::support::table::Cell;
 use crate::support::progress::Progress;
 use crate::support::staged::StagedDir;
 use clap::Args;
@@ -35,6 +38,11 @@ pub struct MapConfigArgs {
     /// Place local maps with the `odometry` estimate or the `truth` pose.
     #[arg(long, default_value = "odometry")]
     pub pose: PoseSource,
+    /// How the robot explores: `braitenberg` (the paper's obstacle
+    /// avoidance) or `frontier` (drive to the nearest frontier; may stop
+    /// before the iterations when none is left).
+    #[arg(long, default_value = "braitenberg")]
+    pub explore: ExplorePolicy,
     /// IR profile the simulated robot senses with [default: the built-in profile].
     #[arg(long, value_name = "PROFILE.toml")]
     pub ir_profile: Option<String>,
@@ -49,6 +57,7 @@ impl MapConfigArgs {
             seed: self.seed,
             calibrate_every: self.calibrate_every,
             pose: self.pose,
+            explore: self.explore,
             ir_profile: self.ir_profile.clone(),
             ..MapConfig::default()
         }
@@ -56,8 +65,9 @@ impl MapConfigArgs {
 }
 
 /// Flag of each [`MapConfig`] field, for error messages.
-pub const FLAGS: [(&str, &str); 3] = [
+pub const FLAGS: [(&str, &str); 4] = [
     ("iterations", "--iterations"),
+    ("explore", "--explore"),
     ("resolution", "--resolution"),
     ("pose", "--pose"),
 ];
@@ -84,6 +94,9 @@ pub struct MapArgs {
     #[arg(long, default_value = "experiments/results/map")]
     pub out: PathBuf,
 }
+
+/// Iterations between two points of `coverage.csv`.
+const COVERAGE_EVERY: usize = 10;
 
 /// The estimated path as polylines broken before every re-calibration
 /// (iterations K, 2K, …), where the estimate jumps to the true pose.
@@ -146,14 +159,27 @@ pub fn run(a: &MapArgs) -> Result<()> {
     let bar = super::Bar::new();
     bar.start(config.iterations as u64, &format!("map {}", rule.name()));
     let t0 = std::time::Instant::now();
+    let track = crate::evaluation::diagnostics::CoverageTrack::new(
+        &arena.ideal_map(config.grid_spec(&arena)?),
+    );
+    let mut coverage = Vec::new();
     let survey = crate::mapping::survey::survey_online(
         &arena,
         &model,
         &config,
         &[(rule, prior)],
         true,
-        |_, _| bar.advance(1),
+        |it, fusion| {
+            bar.advance(1);
+            if it % COVERAGE_EVERY == 0 || it == config.iterations {
+                coverage.push((it, track.share(fusion.counters())));
+            }
+        },
     )?;
+    // Frontier exploration may end early: its last iteration closes the curve.
+    if coverage.last().is_none_or(|&(it, _)| it < survey.iterations) {
+        coverage.push((survey.iterations, track.share(survey.fusion.counters())));
+    }
     let map = survey.map(0);
     let observed = survey.observed();
     let seconds = t0.elapsed().as_secs_f64();
@@ -168,6 +194,25 @@ pub fn run(a: &MapArgs) -> Result<()> {
         &out.join("observed.csv"),
         &crate::world::ros_map::counts_csv(&observed),
     )?;
+    let file = out.join("coverage.csv");
+    let rows = coverage
+        .iter()
+        .map(|&(it, c)| vec![Cell::Count(it as u64), Cell::Real(c)]);
+    let csv = crate::support::table::write_cells(&file, &["iteration", "coverage"], rows)?;
+    crate::support::io::write_atomic(&file, &csv)?;
+    let curve = Curve {
+        label: config.explore.name().to_string(),
+        dashed: false,
+        panel: arena.name.clone(),
+        points: coverage.iter().map(|&(it, c)| (it as f64, c, 0.0)).collect(),
+    };
+    let axes = PlotAxes {
+        title: "Coverage of the free and perimeter cells",
+        y_desc: "coverage",
+        y: (0.0, 1.0),
+        log_x: false,
+    };
+    crate::plot::curves::plot_curves(&[curve], axes, &out.join("coverage.png"))?;
     crate::support::io::write_string(
         &out.join("trajectory.csv"),
         &crate::mapping::survey::trajectory_csv(&survey.true_path, &survey.estimated_path),
@@ -205,6 +250,8 @@ pub fn run(a: &MapArgs) -> Result<()> {
         "model": model_dir(a.model.as_deref()),
         "model_sha256": model.model_hash(),
         "seed": config.seed,
+        "explore": config.explore.name(),
+        "iterations_run": survey.iterations,
         "settings": config,
         "ir_profile_sha256": profile_sha256,
         "fused_cells": survey.fused_cells,

@@ -79,6 +79,32 @@ pub fn routes_through_obstacles(routes: &[Vec<(usize, usize)>], ideal: &Grid<Cel
         .count()
 }
 
+/// Coverage as a run goes: the share of the scored cells (B ∪ P) observed,
+/// the same share as [`Diagnostics::coverage`], with the cells found once.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoverageTrack {
+    scored: Vec<usize>,
+}
+
+impl CoverageTrack {
+    pub fn new(ideal: &Grid<CellClass>) -> CoverageTrack {
+        CoverageTrack {
+            scored: (0..ideal.data.len())
+                .filter(|&i| ideal_value(ideal.data[i]).is_some())
+                .collect(),
+        }
+    }
+
+    /// The share observed in `counters` (NaN when no cell is scored).
+    ///
+    /// # Panics
+    /// If `counters` is of a smaller grid than the ideal map.
+    pub fn share(&self, counters: &CellCounters) -> f64 {
+        let seen = self.scored.iter().filter(|&&i| counters.observed(i)).count();
+        share(seen, self.scored.len())
+    }
+}
+
 /// The diagnostics of `map` (built from the readings counted in `counters`)
 /// and its `routes` against the true `ideal` map.
 ///

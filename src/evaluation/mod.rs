@@ -3,9 +3,12 @@
 //! and the diagnostics that say what the scores rest on.
 //!
 //! Files in dependency order: [`stats`] → [`metrics`] → [`coverage`] →
-//! [`diagnostics`].
+//! [`diagnostics`] → [`routes`] (routes judged in the true arena) →
+//! [`drive`] (routes judged by driving them).
 
 pub mod coverage;
 pub mod diagnostics;
+pub mod drive;
 pub mod metrics;
+pub mod routes;
 pub mod stats;

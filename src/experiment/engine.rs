@@ -1,39 +1,47 @@
-//! One sweep engine for the Khepera experiments (Table 2, the frontier and
-//! the regimes): every experiment is a [`Plan`] over the same axes.
+//! One sweep engine for the Khepera experiments (Table 2, the frontier, the
+//! regimes, persistence and navigation): every experiment is a [`Plan`]
+//! over the same axes.
 //!
 //! - A **regime** is one combination of `calibrate_every × iterations ×
-//!   slip_scale`; a **unit** is one regime and one seed: one robot run.
+//!   slip_scale × pose × explore`; a **unit** is one regime and one seed:
+//!   one robot run.
 //! - Every rule is fused online on the unit's readings under every prior
-//!   (paired: only the rule and the prior differ), every map is scored and
-//!   planned on once per base cost λ, and each (unit, prior, rule, λ) gives
-//!   one [`UnitRow`].
+//!   (paired: only the rule and the prior differ). Every map is scored,
+//!   and planned on by every planner (the paper's once per base cost λ);
+//!   each (unit, prior, rule, planner) gives one [`UnitRow`], with its
+//!   routes judged in the true arena and driven ([`crate::evaluation::routes`],
+//!   [`crate::evaluation::drive`]).
 //! - Units run in parallel (rayon, one task per unit) and are collected by
 //!   index, so the rows do not depend on the thread count. A shard runs the
 //!   units with `index mod N = I − 1` ([`super::shard`]); merged shards
 //!   equal the unsharded run row for row.
 
 use super::pairs::PairsConfig;
-use super::row::{Metrics, Regime, ResultRow, UnitRow};
+use super::row::{Metric, Metrics, Regime, ResultRow, UnitRow};
 use super::shard::Shard;
 use crate::evaluation::diagnostics::diagnose;
-use crate::evaluation::metrics::perimeter_distances;
-use crate::evaluation::metrics::{route_totals, score_map};
+use crate::evaluation::drive::{drive_route, DriveConfig, DriveEnd};
+use crate::evaluation::metrics::{perimeter_distances, route_totals, score_map};
+use crate::evaluation::routes::{geometry, oracle_lengths, route_points, ROBOT_RADIUS_M};
 use crate::fusion::{OnlineFusion, Prior, PriorChoice, Rule};
-use crate::mapping::config::{MapConfig, PoseSource};
+use crate::mapping::config::{ExplorePolicy, MapConfig, PoseSource};
 use crate::mapping::survey::survey_online;
 use crate::mapping::InverseModel;
 use crate::planning::astar::{Connectivity, PlanOptions};
-use crate::planning::routes::{plan_routes, Pair};
+use crate::planning::costmap::CostmapConfig;
+use crate::planning::routes::{plan_routes, Pair, Planner, PlannerKind};
+use crate::robot::khepera::ir::IrSensors;
 use crate::robot::khepera::Pose;
 use crate::support::error::{Error, Result};
 use crate::support::limits::{self, Quantity, Size};
 use crate::support::progress::Progress;
 use crate::world::arena::Arena;
+use crate::world::geometry::Vec2;
 use crate::world::grid::{Grid, GridSpec, ProbabilityGrid};
 use crate::world::ideal::CellClass;
 use serde::{Deserialize, Serialize};
 
-/// The axes of a sweep (besides the rules and seeds).
+/// The axes of a sweep (besides the rules, priors, planners and seeds).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Axes {
     /// Re-calibration periods K (0 = never).
@@ -44,7 +52,9 @@ pub struct Axes {
     pub slip_scale: Vec<f64>,
     /// The poses local maps are placed with (`odometry`, `truth`).
     pub pose: Vec<PoseSource>,
-    /// Base costs λ of the route cost Σ (λ + μ) (0 = eq. 27).
+    /// The exploration policies (`braitenberg`, `frontier`).
+    pub explore: Vec<ExplorePolicy>,
+    /// Base costs λ of the paper planner's route cost Σ (λ + μ) (0 = eq. 27).
     pub base_cost: Vec<f64>,
 }
 
@@ -54,8 +64,9 @@ impl Axes {
         Axes {
             calibrate_every: vec![map.calibrate_every],
             iterations: vec![map.iterations],
-            slip_scale: vec![map.explore.slip_scale],
+            slip_scale: vec![map.robot.slip_scale],
             pose: vec![map.pose],
+            explore: vec![map.explore],
             base_cost,
         }
     }
@@ -67,6 +78,7 @@ impl Axes {
             ("iterations", self.iterations.is_empty()),
             ("slip_scale", self.slip_scale.is_empty()),
             ("pose", self.pose.is_empty()),
+            ("explore", self.explore.is_empty()),
             ("base_cost", self.base_cost.is_empty()),
         ] {
             if empty {
@@ -103,9 +115,9 @@ pub struct Unit {
 }
 
 /// The units of `axes` × `seeds`, regime-major (calibration, then
-/// iterations, then slip, then pose), then seed. With `checkpoints`, the
-/// iterations are checkpoints of one run per unit: its iterations are
-/// their largest.
+/// iterations, slip, pose and exploration), then seed. With
+/// `checkpoints`, the iterations are checkpoints of one run per unit: its
+/// iterations are their largest.
 pub fn units(axes: &Axes, seeds: &[u64], checkpoints: bool) -> Vec<Unit> {
     let runs: Vec<usize> = if checkpoints {
         axes.iterations.iter().max().copied().into_iter().collect()
@@ -117,18 +129,21 @@ pub fn units(axes: &Axes, seeds: &[u64], checkpoints: bool) -> Vec<Unit> {
         for &iterations in &runs {
             for &slip_scale in &axes.slip_scale {
                 for &pose in &axes.pose {
-                    for &seed in seeds {
-                        let regime = Regime {
-                            calibrate_every,
-                            iterations,
-                            slip_scale,
-                            pose,
-                        };
-                        out.push(Unit {
-                            index: out.len(),
-                            regime,
-                            seed,
-                        });
+                    for &explore in &axes.explore {
+                        for &seed in seeds {
+                            let regime = Regime {
+                                calibrate_every,
+                                iterations,
+                                slip_scale,
+                                pose,
+                                explore,
+                            };
+                            out.push(Unit {
+                                index: out.len(),
+                                regime,
+                                seed,
+                            });
+                        }
                     }
                 }
             }
@@ -141,7 +156,7 @@ pub fn units(axes: &Axes, seeds: &[u64], checkpoints: bool) -> Vec<Unit> {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Keep {
     None,
-    /// Every map, and the first unit's path (for its plots).
+    /// Every map with its routes, and the first unit's path (for its plots).
     All,
 }
 
@@ -149,6 +164,7 @@ pub enum Keep {
 #[derive(Clone, Debug)]
 pub struct KeptMap {
     pub unit: usize,
+    pub regime: Regime,
     pub seed: u64,
     pub method: String,
     /// The prior's label (`paper`, `model`, or the number).
@@ -156,8 +172,11 @@ pub struct KeptMap {
     pub map: ProbabilityGrid,
     /// Readings per cell (the same for every rule and prior of a unit).
     pub observed: Grid<u32>,
-    /// The routes planned with the first λ.
-    pub routes: Vec<Vec<(usize, usize)>>,
+    /// Per planner (its row label): the waypoints of every pair's route
+    /// (empty where none was found), the pair's index first.
+    pub routes: Vec<(String, Vec<(usize, Vec<Vec2>)>)>,
+    /// The route cells of the first planner, for the plots.
+    pub route_cells: Vec<Vec<(usize, usize)>>,
     /// The robot's true path (unit 0 only; empty otherwise).
     pub path: Vec<Pose>,
 }
@@ -177,18 +196,25 @@ pub struct Settings {
     /// Built-in arena name or arena file.
     pub arena: String,
     /// The map settings every unit starts from (its regime and seed replace
-    /// `calibrate_every`, `iterations`, `explore.slip_scale` and `seed`).
+    /// `calibrate_every`, `iterations`, `drive.slip_scale`, `pose`,
+    /// `explore` and `seed`).
     pub map: MapConfig,
     pub rules: Vec<Rule>,
     /// The priors every rule fuses under (`paper`, `model`, a number).
     pub priors: Vec<PriorChoice>,
+    /// The planners every map is planned on.
+    pub planners: Vec<PlannerKind>,
+    /// The costmap planner's settings.
+    pub costmap: CostmapConfig,
+    /// How a route is driven.
+    pub drive: DriveConfig,
     pub axes: Axes,
     pub pairs: PairsConfig,
     pub connectivity: Connectivity,
     /// The floor under μ when A* reads a map (the same for every rule).
     pub mu_floor: f64,
     pub keep: Keep,
-    /// Plan and score the routes (off: the route metrics stay empty).
+    /// Plan, judge and drive the routes (off: the route metrics stay empty).
     pub routes: bool,
     /// The iterations axis lists checkpoints of one run per unit (rows at
     /// each) instead of runs of their own.
@@ -196,8 +222,9 @@ pub struct Settings {
 }
 
 /// A checked sweep, ready to run: its arena loaded once, its grid, the
-/// true map's classes and distances, and its start/goal pairs. Built only
-/// by [`Plan::new`], which checks every setting, so a `Plan` is valid.
+/// true map's classes and distances, its start/goal pairs and their oracle
+/// routes. Built only by [`Plan::new`], which checks every setting, so a
+/// `Plan` is valid.
 #[derive(Clone, Debug)]
 pub struct Plan {
     settings: Settings,
@@ -206,26 +233,38 @@ pub struct Plan {
     ideal: Grid<CellClass>,
     dist: Grid<f64>,
     pairs: Vec<Pair>,
+    oracle: Vec<Option<f64>>,
+    sensors: IrSensors,
 }
 
 /// The stream the Khepera experiments draw their start/goal pairs from.
 const PAIRS_STREAM: u64 = crate::support::rng::stream::TABLE2_PAIRS;
 
 impl Plan {
-    /// Checks `settings` (errors name the field), loads the arena, checks
-    /// the grid's size and draws (or reads) the pairs.
+    /// Checks `settings` (errors name the field), loads the arena and the
+    /// IR profile, checks the grid's size, draws (or reads) the pairs and
+    /// plans their oracle routes.
     pub fn new(settings: Settings) -> Result<Plan> {
         super::check_unique("rules", &settings.rules, Rule::name)?;
         super::check_unique("priors", &settings.priors, PriorChoice::label)?;
+        super::check_unique("planners", &settings.planners, |p| p.name().to_string())?;
         super::check_own_priors(&settings.rules, &settings.priors)?;
         settings.axes.validate()?;
         super::check_mu_floor(settings.mu_floor)?;
+        settings.costmap.validate().map_err(|e| e.within("costmap"))?;
+        settings.drive.validate().map_err(|e| e.within("drive"))?;
         settings.pairs.validate()?;
         let arena = Arena::load(&settings.arena)?;
         let spec = settings.map.grid_spec(&arena)?;
         let ideal = arena.ideal_map(spec);
         let dist = perimeter_distances(&ideal);
         let pairs = settings.pairs.pairs(&arena, spec, PAIRS_STREAM)?;
+        let oracle = if settings.routes {
+            oracle_lengths(&ideal, &arena, &pairs, ROBOT_RADIUS_M)
+        } else {
+            Vec::new()
+        };
+        let sensors = IrSensors::new(settings.map.profile()?);
         Ok(Plan {
             settings,
             arena,
@@ -233,6 +272,8 @@ impl Plan {
             ideal,
             dist,
             pairs,
+            oracle,
+            sensors,
         })
     }
 
@@ -256,11 +297,35 @@ impl Plan {
         &self.pairs
     }
 
-    /// Rows per unit: one per prior, rule and λ (at every checkpoint).
+    /// Every planner a map is planned on, with its row label and base cost
+    /// λ: the paper's once per λ, the costmap once (λ = 0).
+    pub fn planners(&self) -> Vec<(Planner, PlannerKind, f64)> {
+        let s = &self.settings;
+        let mut out = Vec::new();
+        for &kind in &s.planners {
+            match kind {
+                PlannerKind::Paper => {
+                    for &base_cost in &s.axes.base_cost {
+                        let opts = PlanOptions {
+                            conn: s.connectivity,
+                            base_cost,
+                            mu_floor: s.mu_floor,
+                            ..PlanOptions::default()
+                        };
+                        out.push((Planner::Paper(opts), kind, base_cost));
+                    }
+                }
+                PlannerKind::Costmap => out.push((Planner::Costmap(s.costmap), kind, 0.0)),
+            }
+        }
+        out
+    }
+
+    /// Rows per unit: one per prior, rule and planner (at every checkpoint).
     pub fn rows_per_unit(&self) -> usize {
         let s = &self.settings;
         let checkpoints = if s.checkpoints { s.axes.iterations.len() } else { 1 };
-        s.priors.len() * s.rules.len() * s.axes.base_cost.len() * checkpoints
+        s.priors.len() * s.rules.len() * self.planners().len() * checkpoints
     }
 
     /// Every (rule, prior) a unit fuses, prior-major, with the prior's
@@ -289,7 +354,10 @@ impl Plan {
     /// (the flag that set them).
     pub fn check_work(&self, seeds: &[u64], what: &str) -> Result<()> {
         let axes = &self.settings.axes;
-        let regimes = axes.calibrate_every.len() * axes.slip_scale.len() * axes.pose.len();
+        let regimes = axes.calibrate_every.len()
+            * axes.slip_scale.len()
+            * axes.pose.len()
+            * axes.explore.len();
         let per_seed = if self.settings.checkpoints {
             axes.iterations.iter().max().map(|&i| i as u64)
         } else {
@@ -362,8 +430,8 @@ pub fn run<M: InverseModel + Sync>(
 }
 
 /// One robot run fused by every rule under every prior; at every
-/// checkpoint (the unit's iterations, or each of `checkpoints`) one row per
-/// prior, rule and λ.
+/// checkpoint (the unit's iterations, or each of the checkpoints) one row
+/// per prior, rule and planner.
 fn run_unit<M: InverseModel>(
     plan: &Plan,
     schemes: &[(Rule, Prior, String)],
@@ -376,8 +444,9 @@ fn run_unit<M: InverseModel>(
     cfg.seed = unit.seed;
     cfg.calibrate_every = unit.regime.calibrate_every;
     cfg.iterations = unit.regime.iterations;
-    cfg.explore.slip_scale = unit.regime.slip_scale;
+    cfg.robot.slip_scale = unit.regime.slip_scale;
     cfg.pose = unit.regime.pose;
+    cfg.explore = unit.regime.explore;
     let keep = s.keep == Keep::All;
     let checkpoints: Vec<usize> = if s.checkpoints {
         s.axes.iterations.clone()
@@ -387,6 +456,13 @@ fn run_unit<M: InverseModel>(
     let fused: Vec<(Rule, Prior)> = schemes.iter().map(|(r, p, _)| (*r, *p)).collect();
     let mut out = SweepOutput::default();
     let mut failed: Option<Error> = None;
+    let at = |it: usize, fusion: &OnlineFusion, out: &mut SweepOutput| -> Result<()> {
+        let regime = Regime {
+            iterations: it,
+            ..unit.regime
+        };
+        checkpoint_rows(plan, schemes, unit, regime, fusion, keep && !s.checkpoints, out)
+    };
     let run = survey_online(
         &plan.arena,
         model,
@@ -396,11 +472,7 @@ fn run_unit<M: InverseModel>(
         |it, fusion| {
             progress.advance(1);
             if failed.is_none() && checkpoints.contains(&it) {
-                let at = Regime {
-                    iterations: it,
-                    ..unit.regime
-                };
-                if let Err(e) = checkpoint_rows(plan, schemes, unit, at, fusion, &mut out) {
+                if let Err(e) = at(it, fusion, &mut out) {
                     failed = Some(e);
                 }
             }
@@ -409,76 +481,194 @@ fn run_unit<M: InverseModel>(
     if let Some(e) = failed {
         return Err(e);
     }
-    if keep {
-        let observed = run.observed();
-        for (k, (rule, _, prior)) in schemes.iter().enumerate() {
-            let map = run.map(k);
-            let opts = plan_options(s, s.axes.base_cost[0]);
-            let routes = plan_routes(&map, &plan.pairs, &opts)?;
-            out.maps.push(KeptMap {
-                unit: unit.index,
-                seed: unit.seed,
-                method: rule.name(),
-                prior: prior.clone(),
-                map,
-                observed: observed.clone(),
-                routes,
-                path: run.true_path.clone(),
-            });
-        }
+    // A run that frontier exploration ended early holds its map from then on.
+    for &it in checkpoints.iter().filter(|&&it| it > run.iterations) {
+        at(it, &run.fusion, &mut out)?;
+    }
+    for m in &mut out.maps {
+        m.path = run.true_path.clone();
     }
     Ok(out)
 }
 
-/// The planner options of a row: the plan's A* settings with base cost λ.
-fn plan_options(s: &Settings, base_cost: f64) -> PlanOptions {
-    PlanOptions {
-        conn: s.connectivity,
-        base_cost,
-        mu_floor: s.mu_floor,
-        ..PlanOptions::default()
-    }
-}
-
-/// The rows of every scheme's map as `fusion` holds it, at regime `at`.
+/// The rows of every scheme's map as `fusion` holds it, at `regime`: the
+/// map's scores and diagnostics, and per planner its routes judged in the
+/// true arena and driven. With `keep`, the maps and their routes too.
 fn checkpoint_rows(
     plan: &Plan,
     schemes: &[(Rule, Prior, String)],
     unit: &Unit,
-    at: Regime,
+    regime: Regime,
     fusion: &OnlineFusion,
+    keep: bool,
     out: &mut SweepOutput,
 ) -> Result<()> {
     let s = &plan.settings;
+    let counts = fusion.counters();
+    let unknown: Vec<bool> = (0..counts.len()).map(|i| !counts.observed(i)).collect();
+    let planners = if s.routes { plan.planners() } else { Vec::new() };
     for (k, (rule, _, prior)) in schemes.iter().enumerate() {
         let map = Grid {
             spec: plan.spec,
             data: fusion.probabilities(k),
         };
         let scores = score_map(&map, &plan.ideal)?;
-        for &base_cost in &s.axes.base_cost {
-            let (routes, totals) = if s.routes {
-                let routes = plan_routes(&map, &plan.pairs, &plan_options(s, base_cost))?;
-                let totals = route_totals(&routes, &plan.dist);
-                (routes, Some(totals))
-            } else {
-                (Vec::new(), None)
-            };
-            let d = diagnose(&map, &plan.ideal, fusion.counters(), &routes)?;
+        let mut kept_routes = Vec::new();
+        let mut route_cells = Vec::new();
+        let mut push = |planner: &str, base_cost: f64, metrics: Metrics| {
             out.rows.push(UnitRow {
                 unit: unit.index,
-                regime: at,
+                regime,
                 base_cost,
                 row: ResultRow {
                     method: rule.name(),
                     prior: prior.clone(),
+                    planner: planner.to_string(),
                     seed: unit.seed,
-                    metrics: Metrics::of_map(totals, &scores, &d),
+                    metrics,
                 },
+            });
+        };
+        if planners.is_empty() {
+            let d = diagnose(&map, &plan.ideal, counts, &[])?;
+            push("none", 0.0, Metrics::of_map(None, &scores, &d));
+        }
+        for (pi, (planner, kind, base_cost)) in planners.iter().enumerate() {
+            let source = match &s.pairs.file {
+                Some(f) => format!("pairs.file {}", f.display()),
+                None => "the start/goal pairs".to_string(),
+            };
+            let routes = plan_routes(&map, &unknown, &plan.pairs, planner, &source)?;
+            let found: Vec<Vec<(usize, usize)>> = routes.iter().flatten().cloned().collect();
+            let totals = route_totals(&found, &plan.dist);
+            let d = diagnose(&map, &plan.ideal, counts, &found)?;
+            let mut metrics = Metrics::of_map(Some(totals), &scores, &d);
+            let label = kind.name();
+            let judged = judge(plan, unit, k * 16 + pi, &routes, &mut metrics);
+            push(label, *base_cost, metrics);
+            if keep {
+                if pi == 0 {
+                    route_cells = found.clone();
+                }
+                kept_routes.push((format!("{label}{}", lambda_suffix(plan, *kind, *base_cost)), judged));
+            }
+        }
+        if keep {
+            out.maps.push(KeptMap {
+                unit: unit.index,
+                regime,
+                seed: unit.seed,
+                method: rule.name(),
+                prior: prior.clone(),
+                map,
+                observed: Grid {
+                    spec: plan.spec,
+                    data: (0..counts.len()).map(|i| counts.updates(i)).collect(),
+                },
+                routes: kept_routes,
+                route_cells,
+                path: Vec::new(),
             });
         }
     }
     Ok(())
+}
+
+/// `-l<λ>` for the paper planner's rows when a sweep has several λ.
+fn lambda_suffix(plan: &Plan, kind: PlannerKind, base_cost: f64) -> String {
+    if kind == PlannerKind::Paper && plan.settings.axes.base_cost.len() > 1 {
+        format!("-l{base_cost}")
+    } else {
+        String::new()
+    }
+}
+
+/// Judges every route of a map in the true arena and drives it: fills the
+/// route metrics and returns every found route's waypoints by pair index.
+/// `salt` tells the maps of a unit apart in the drives' random seeds.
+fn judge(
+    plan: &Plan,
+    unit: &Unit,
+    salt: usize,
+    routes: &[Option<Vec<(usize, usize)>>],
+    m: &mut Metrics,
+) -> Vec<(usize, Vec<Vec2>)> {
+    let s = &plan.settings;
+    let (mut found, mut collide, mut arrived) = (0usize, 0usize, 0usize);
+    let (mut drive_collided, mut timed_out) = (0usize, 0usize);
+    let (mut ratios, mut clearances, mut seconds) = (Vec::new(), Vec::new(), Vec::new());
+    let mut kept = Vec::new();
+    for (j, route) in routes.iter().enumerate() {
+        let Some(cells) = route else { continue };
+        found += 1;
+        let points = route_points(&plan.spec, cells, &plan.pairs[j]);
+        let g = geometry(&plan.arena, &points, ROBOT_RADIUS_M);
+        collide += usize::from(g.collides);
+        clearances.push(g.min_clearance_m);
+        if let Some(Some(oracle)) = plan.oracle.get(j) {
+            if *oracle > 0.0 {
+                ratios.push(g.length_m / oracle);
+            }
+        }
+        let seed = drive_seed(unit.seed, unit.index, salt, j);
+        let d = drive_route(
+            &plan.arena,
+            &points,
+            &plan.sensors,
+            s.map.robot,
+            unit.regime.calibrate_every,
+            &s.drive,
+            seed,
+        );
+        match d.end {
+            DriveEnd::Arrived => {
+                arrived += 1;
+                seconds.push(d.seconds);
+            }
+            DriveEnd::Collided => drive_collided += 1,
+            DriveEnd::TimedOut => timed_out += 1,
+            DriveEnd::Missed => {}
+        }
+        kept.push((j, points));
+    }
+    m.set(Metric::Routes, Some(routes.len() as f64));
+    m.set(Metric::Found, Some(found as f64));
+    m.set(Metric::Collide, Some(collide as f64));
+    m.set(Metric::Arrived, Some(arrived as f64));
+    m.set(Metric::DriveCollided, Some(drive_collided as f64));
+    m.set(Metric::TimedOut, Some(timed_out as f64));
+    m.set(Metric::DriveSeconds, mean(&seconds));
+    m.set(Metric::LengthRatio, mean(&ratios));
+    m.set(Metric::MinClearance, median(&mut clearances));
+    kept
+}
+
+/// The mean of `v` (`None` if empty).
+fn mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+/// The median of `v` (`None` if empty).
+fn median(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// The seed of one drive: the unit's seed, the unit, the map and the pair.
+fn drive_seed(seed: u64, unit: usize, salt: usize, pair: usize) -> u64 {
+    let mut h = seed ^ 0x9e37_79b9_7f4a_7c15;
+    for v in [unit as u64, salt as u64, pair as u64] {
+        h = (h ^ v).wrapping_mul(0x100_0000_01b3).rotate_left(29);
+    }
+    h
 }
 
 #[cfg(test)]
@@ -527,11 +717,15 @@ mod tests {
                 Rule::TBayes(0.5),
             ],
             priors: vec![PriorChoice::Paper, PriorChoice::Value(0.2)],
+            planners: vec![PlannerKind::Paper],
+            costmap: CostmapConfig::default(),
+            drive: DriveConfig::default(),
             axes: Axes {
                 calibrate_every: vec![20, 0],
                 iterations: vec![40, 60],
                 slip_scale: vec![1.0],
                 pose: vec![PoseSource::Odometry],
+                explore: vec![ExplorePolicy::Braitenberg],
                 base_cost: vec![0.0, 0.05],
             },
             pairs: PairsConfig {

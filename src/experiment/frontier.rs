@@ -19,6 +19,9 @@ use crate::evaluation::stats::{excludes_zero, mean_ci95};
 use crate::fusion::{PriorChoice, Rule};
 use crate::mapping::config::MapConfig;
 use crate::planning::astar::Connectivity;
+use crate::evaluation::drive::DriveConfig;
+use crate::planning::costmap::CostmapConfig;
+use crate::planning::routes::PlannerKind;
 use crate::plot::frontier::FrontierPoint;
 use crate::support::error::{Error, Result};
 use crate::support::table::Cell;
@@ -44,6 +47,13 @@ pub struct FrontierConfig {
     /// Floor under μ when A* reads a map, the same for every rule.
     pub mu_floor: f64,
     pub connectivity: Connectivity,
+    /// The planners every map is planned on: `paper` (eq. 27, the
+    /// reproduction) and/or `costmap` (nav2's conventions, the body inflated).
+    pub planners: Vec<PlannerKind>,
+    /// The costmap planner's settings.
+    pub costmap: CostmapConfig,
+    /// How every found route is driven in the true arena.
+    pub drive: DriveConfig,
     #[serde(flatten)]
     pub map: MapConfig,
     pub pairs: PairsConfig,
@@ -64,6 +74,9 @@ impl Default for FrontierConfig {
             base_cost: vec![0.0, 0.01],
             mu_floor: 0.0,
             connectivity: Connectivity::Eight,
+            planners: vec![PlannerKind::Paper],
+            costmap: CostmapConfig::default(),
+            drive: DriveConfig::default(),
             map: t2.map,
             pairs: t2.pairs,
         }
@@ -105,6 +118,9 @@ impl FrontierConfig {
             pairs: self.pairs.clone(),
             connectivity: self.connectivity,
             mu_floor: self.mu_floor,
+            planners: self.planners.clone(),
+            costmap: self.costmap,
+            drive: self.drive,
             routes: true,
             checkpoints: false,
             keep: Keep::None,

@@ -44,7 +44,7 @@ const REFUSED: [(&str, &str); 1] = [(
 )];
 
 /// Config keys regimes refuses besides: its axes set them.
-const REFUSED_BY_REGIMES: [(&str, &str); 5] = [
+const REFUSED_BY_REGIMES: [(&str, &str); 6] = [
     REFUSED[0],
     (
         "map.iterations",
@@ -55,10 +55,14 @@ const REFUSED_BY_REGIMES: [(&str, &str); 5] = [
         "is set per regime by the top-level `calibrate_every` axis",
     ),
     (
-        "map.explore.slip_scale",
+        "map.robot.slip_scale",
         "is set per regime by the top-level `slip_scale` axis",
     ),
     ("map.pose", "is set per regime by the top-level `pose` axis"),
+    (
+        "map.explore",
+        "is set per regime by the top-level `explore` axis",
+    ),
 ];
 
 /// Config keys persistence refuses besides: its checkpoints and poses set them.
@@ -270,26 +274,40 @@ impl Study {
         Ok(v)
     }
 
-    /// Every kept map as `maps/<method>-seed<k>.{pgm,yaml,csv}`, and unit
-    /// 0's as `map-<method>.png` with its routes and path; returns the
-    /// files written (relative to `dir`).
+    /// Every kept map as `maps/<stem>.{pgm,yaml,csv}` with its readings per
+    /// cell as `maps/observed-<run>.csv` and its routes as
+    /// `routes/<stem>-<planner>.csv` (`pair,x,y`, metres, the waypoints of
+    /// each found route in order), and unit 0's maps as
+    /// `map-<method>-<prior>.png`; returns the files written (relative to `dir`).
     fn save_maps(&self, maps: &[KeptMap], dir: &Path) -> Result<Vec<String>> {
         let mut files = Vec::new();
         if self.plan.settings().keep != Keep::All {
             return Ok(files);
         }
         let mut counted = Vec::new();
+        let maps_dir = dir.join("maps");
         for m in maps {
-            let stem = format!("{}-{}-seed{}", m.method, m.prior, m.seed);
-            let observed = format!("observed-seed{}.csv", m.seed);
-            let maps_dir = dir.join("maps");
+            let run = run_stem(self, m);
+            let stem = format!("{}-{}-{run}", m.method, m.prior);
+            let observed = format!("observed-{run}.csv");
             crate::world::ros_map::save_map_files(&m.map, &m.observed, &observed, &maps_dir, &stem)?;
             files.extend(["pgm", "yaml", "csv"].map(|e| format!("maps/{stem}.{e}")));
-            if !counted.contains(&m.unit) {
+            if !counted.contains(&(m.unit, m.regime.iterations)) {
                 let text = crate::world::ros_map::counts_csv(&m.observed);
                 io::write_string(&maps_dir.join(&observed), &text)?;
                 files.push(format!("maps/{observed}"));
-                counted.push(m.unit);
+                counted.push((m.unit, m.regime.iterations));
+            }
+            for (planner, routes) in &m.routes {
+                let name = format!("routes/{stem}-{planner}.csv");
+                let mut text = String::from("pair,x,y\n");
+                for (pair, points) in routes {
+                    for p in points {
+                        text.push_str(&format!("{pair},{},{}\n", p.x, p.y));
+                    }
+                }
+                io::write_string(&dir.join(&name), &text)?;
+                files.push(name);
             }
             if m.unit == 0 {
                 let png = format!("map-{}-{}.png", m.method, m.prior);
@@ -303,9 +321,9 @@ impl Study {
     fn plot_map(&self, m: &KeptMap, file: &Path) -> Result<()> {
         let overlays = [
             Overlay {
-                label: format!("{} A* routes", m.routes.len()),
+                label: format!("{} A* routes", m.route_cells.len()),
                 color: PALETTE[1],
-                lines: cells_to_world(&m.map, &m.routes),
+                lines: cells_to_world(&m.map, &m.route_cells),
                 endpoints: true,
             },
             Overlay {
@@ -317,13 +335,25 @@ impl Study {
         ];
         let title = format!(
             "{} map, {} prior, seed {} ({} iterations)",
-            m.method,
-            m.prior,
-            m.seed,
-            self.plan.settings().map.iterations
+            m.method, m.prior, m.seed, m.regime.iterations
         );
         plot_map(&m.map, Some(self.plan.arena()), &title, &overlays, file)
     }
+}
+
+/// The part of a kept map's file stem that names its robot run: its seed,
+/// and its exploration and iterations where the sweep has several.
+fn run_stem(study: &Study, m: &KeptMap) -> String {
+    let axes = &study.plan.settings().axes;
+    let mut s = String::new();
+    if axes.explore.len() > 1 {
+        s.push_str(&format!("{}-", m.regime.explore.name()));
+    }
+    if axes.iterations.len() > 1 {
+        s.push_str(&format!("it{}-", m.regime.iterations));
+    }
+    s.push_str(&format!("seed{}", m.seed));
+    s
 }
 
 /// The shard folders in a folder, merged: the study they ran (prepared

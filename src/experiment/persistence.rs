@@ -15,7 +15,9 @@ use crate::evaluation::stats::mean_ci95;
 use crate::fusion::{PriorChoice, Rule};
 use crate::mapping::config::{MapConfig, PoseSource};
 use crate::planning::astar::Connectivity;
-use crate::plot::persistence::{plot_persistence, Curve};
+use crate::evaluation::drive::DriveConfig;
+use crate::planning::costmap::CostmapConfig;
+use crate::plot::curves::{plot_curves, Axes as PlotAxes, Curve};
 use crate::support::error::Result;
 use crate::support::table::Cell;
 use serde::{Deserialize, Serialize};
@@ -67,8 +69,9 @@ impl PersistenceConfig {
             axes: Axes {
                 calibrate_every: vec![self.map.calibrate_every],
                 iterations,
-                slip_scale: vec![self.map.explore.slip_scale],
+                slip_scale: vec![self.map.robot.slip_scale],
                 pose: self.pose.clone(),
+                explore: vec![self.map.explore],
                 base_cost: vec![0.0],
             },
             pairs: PairsConfig {
@@ -78,6 +81,9 @@ impl PersistenceConfig {
             connectivity: Connectivity::Eight,
             mu_floor: 0.0,
             keep: Keep::None,
+            planners: Vec::new(),
+            costmap: CostmapConfig::default(),
+            drive: DriveConfig::default(),
             routes: false,
             checkpoints: true,
         }
@@ -116,7 +122,13 @@ pub fn write_tables(
         "Wall recall against iterations ({} seeds, mean ± 95 % CI)",
         seeds.len()
     );
-    plot_persistence(&curves, &title, &dir.join("persistence.png"))?;
+    let axes = PlotAxes {
+        title: &title,
+        y_desc: "wall recall",
+        y: (0.0, 1.0),
+        log_x: true,
+    };
+    plot_curves(&curves, axes, &dir.join("persistence.png"))?;
     let md = markdown(config, seeds, rows, base_rate);
     crate::support::io::write_string(&dir.join("persistence.md"), &md)
 }
@@ -170,8 +182,8 @@ fn curves(rows: &[UnitRow], base_rate: Option<f64>) -> Vec<Curve> {
                     .collect();
                 out.push(Curve {
                     label: format!("{m}, {}, {} pose", prior_text(prior, base_rate), pose.name()),
-                    prior: prior.to_string(),
-                    pose: pose.name().to_string(),
+                    dashed: prior == "paper",
+                    panel: format!("{} pose", pose.name()),
                     points,
                 });
             }

@@ -12,8 +12,11 @@ use super::report::{
 };
 use super::row::{unit_csv, Metric, Regime, ResultRow, UnitRow};
 use crate::fusion::{PriorChoice, Rule};
-use crate::mapping::config::{MapConfig, PoseSource};
+use crate::mapping::config::{ExplorePolicy, MapConfig, PoseSource};
 use crate::planning::astar::Connectivity;
+use crate::evaluation::drive::DriveConfig;
+use crate::planning::costmap::CostmapConfig;
+use crate::planning::routes::PlannerKind;
 use crate::support::error::Result;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -32,6 +35,13 @@ pub struct RegimesConfig {
     pub axes: Axes,
     pub mu_floor: f64,
     pub connectivity: Connectivity,
+    /// The planners every map is planned on: `paper` (eq. 27, the
+    /// reproduction) and/or `costmap` (nav2's conventions, the body inflated).
+    pub planners: Vec<PlannerKind>,
+    /// The costmap planner's settings.
+    pub costmap: CostmapConfig,
+    /// How every found route is driven in the true arena.
+    pub drive: DriveConfig,
     /// Everything else of a mapping run (resolution, pose source, clamp, …).
     pub map: MapConfig,
     pub pairs: PairsConfig,
@@ -50,10 +60,14 @@ impl Default for RegimesConfig {
                 iterations: vec![250, 1000, 4000],
                 slip_scale: vec![1.0, 2.0],
                 pose: vec![PoseSource::Odometry],
+                explore: vec![ExplorePolicy::Braitenberg],
                 base_cost: vec![0.0],
             },
             mu_floor: 0.0,
             connectivity: Connectivity::Eight,
+            planners: vec![PlannerKind::Paper],
+            costmap: CostmapConfig::default(),
+            drive: DriveConfig::default(),
             map: t2.map,
             pairs: t2.pairs,
         }
@@ -72,6 +86,9 @@ impl RegimesConfig {
             pairs: self.pairs.clone(),
             connectivity: self.connectivity,
             mu_floor: self.mu_floor,
+            planners: self.planners.clone(),
+            costmap: self.costmap,
+            drive: self.drive,
             routes: true,
             checkpoints: false,
             keep: Keep::None,
@@ -86,10 +103,11 @@ fn regime_name(r: &Regime) -> String {
         format!("every {}", r.calibrate_every)
     };
     format!(
-        "calibration {cal}, {} iterations, slip × {}, {} pose",
+        "calibration {cal}, {} iterations, slip × {}, {} pose, {} exploration",
         r.iterations,
         r.slip_scale,
-        r.pose.name()
+        r.pose.name(),
+        r.explore.name()
     )
 }
 

@@ -367,6 +367,7 @@ mod tests {
         ResultRow {
             method: method.into(),
             prior: "paper".into(),
+            planner: "paper".into(),
             seed,
             metrics,
         }

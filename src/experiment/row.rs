@@ -10,7 +10,7 @@
 
 use crate::evaluation::diagnostics::Diagnostics;
 use crate::evaluation::metrics::{MapScores, RouteTotals};
-use crate::mapping::config::PoseSource;
+use crate::mapping::config::{ExplorePolicy, PoseSource};
 use crate::support::error::{Error, Result};
 use crate::support::table::{self, Cell};
 use serde::{Deserialize, Serialize};
@@ -40,6 +40,25 @@ pub enum Metric {
     CrossEntropy,
     RoutesThroughObstacles,
     RouteUnobservedShare,
+    /// Start/goal pairs planned on.
+    Routes,
+    /// Routes the planner found.
+    Found,
+    /// Found routes whose body, swept along them, overlaps a true obstacle.
+    Collide,
+    /// Found routes the simulated robot drove to the goal without a collision.
+    Arrived,
+    /// Drives that ended against a wall.
+    DriveCollided,
+    /// Drives still under way at the time limit.
+    TimedOut,
+    /// Mean simulated time of the drives that arrived (s).
+    DriveSeconds,
+    /// Mean of each found route's length over the oracle's.
+    LengthRatio,
+    /// Median over the found routes of each one's smallest gap between the
+    /// swept body and a true surface (m; negative: a collision).
+    MinClearance,
 }
 
 /// How a metric is written: a real number, or a count (an integer).
@@ -77,7 +96,7 @@ const fn column(
 }
 
 /// Every metric, in CSV order; `COLUMNS[m as usize].metric == m`.
-pub const COLUMNS: [Column; 13] = [
+pub const COLUMNS: [Column; 22] = [
     column(Metric::SumLen, "sum_len_m", "Σ Len (m)", 2, Kind::Real),
     column(Metric::SumAlphaD, "sum_alpha_d", "Σ α_d", 1, Kind::Real),
     column(Metric::Fitness, "fitness", "fitness", 4, Kind::Real),
@@ -143,6 +162,33 @@ pub const COLUMNS: [Column; 13] = [
         "route_unobserved_share",
         "route unobserved share",
         3,
+        Kind::Real,
+    ),
+    column(Metric::Routes, "routes", "routes", 0, Kind::Count),
+    column(Metric::Found, "found", "found", 1, Kind::Count),
+    column(Metric::Collide, "collide", "collide", 1, Kind::Count),
+    column(Metric::Arrived, "arrived", "arrived", 1, Kind::Count),
+    column(
+        Metric::DriveCollided,
+        "drive_collided",
+        "drive collided",
+        1,
+        Kind::Count,
+    ),
+    column(Metric::TimedOut, "timed_out", "timed out", 1, Kind::Count),
+    column(Metric::DriveSeconds, "drive_s", "drive time (s)", 1, Kind::Real),
+    column(
+        Metric::LengthRatio,
+        "length_ratio",
+        "length ratio",
+        3,
+        Kind::Real,
+    ),
+    column(
+        Metric::MinClearance,
+        "min_clearance_m",
+        "min clearance (m)",
+        4,
         Kind::Real,
     ),
 ];
@@ -268,13 +314,16 @@ fn bad(key: &str, s: &str) -> String {
     format!("`{key}`: not a number: `{}`", s.escape_debug())
 }
 
-/// One map of one seed: the rule (or method) it was fused with, the prior
-/// its readings were fused under (`paper`, `model` or a number), the seed
-/// of its robot run, and its metrics.
+/// One map of one seed and the routes one planner found on it: the rule
+/// (or method) it was fused with, the prior its readings were fused under
+/// (`paper`, `model` or a number), the planner, the seed of its robot run,
+/// and its metrics.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ResultRow {
     pub method: String,
     pub prior: String,
+    /// The planner its routes come from (`paper`, `costmap`; `none`).
+    pub planner: String,
     pub seed: u64,
     pub metrics: Metrics,
 }
@@ -292,6 +341,7 @@ pub struct Regime {
     pub iterations: usize,
     pub slip_scale: f64,
     pub pose: PoseSource,
+    pub explore: ExplorePolicy,
 }
 
 /// One rule's map of one unit of a sweep, planned with one base cost λ.
@@ -306,16 +356,17 @@ pub struct UnitRow {
 /// A key column of a results CSV: its name and its cell of a row.
 pub type Key<R> = (&'static str, fn(&R) -> Cell);
 
-/// `table1.csv` and `table2.csv`: method, prior, seed, then every metric.
-pub const RESULT_KEYS: [Key<ResultRow>; 3] = [
+/// `table1.csv` and `table2.csv`: method, prior, planner, seed, then every metric.
+pub const RESULT_KEYS: [Key<ResultRow>; 4] = [
     ("method", |r| Cell::Text(r.method.clone())),
     ("prior", |r| Cell::Text(r.prior.clone())),
+    ("planner", |r| Cell::Text(r.planner.clone())),
     ("seed", |r| Cell::Count(r.seed)),
 ];
 
 /// `regimes.csv` and a shard's `rows.csv`: the unit, its regime and λ,
-/// method, prior, seed, then every metric.
-pub const UNIT_KEYS: [Key<UnitRow>; 9] = [
+/// method, prior, planner, seed, then every metric.
+pub const UNIT_KEYS: [Key<UnitRow>; 11] = [
     ("unit", |r| Cell::Count(r.unit as u64)),
     ("calibrate_every", |r| {
         Cell::Count(r.regime.calibrate_every as u64)
@@ -323,9 +374,11 @@ pub const UNIT_KEYS: [Key<UnitRow>; 9] = [
     ("iterations", |r| Cell::Count(r.regime.iterations as u64)),
     ("slip_scale", |r| Cell::Real(r.regime.slip_scale)),
     ("pose", |r| Cell::Text(r.regime.pose.name().into())),
+    ("explore", |r| Cell::Text(r.regime.explore.name().into())),
     ("base_cost", |r| Cell::Real(r.base_cost)),
     ("method", |r| Cell::Text(r.row.method.clone())),
     ("prior", |r| Cell::Text(r.row.prior.clone())),
+    ("planner", |r| Cell::Text(r.row.planner.clone())),
     ("seed", |r| Cell::Count(r.row.seed)),
 ];
 
@@ -381,11 +434,15 @@ pub fn read_unit_rows(path: &Path) -> Result<Vec<UnitRow>> {
                 pose: field(fields, "pose")?
                     .parse()
                     .map_err(|e: Error| format!("`pose`: {e}"))?,
+                explore: field(fields, "explore")?
+                    .parse()
+                    .map_err(|e: Error| format!("`explore`: {e}"))?,
             },
             base_cost: real("base_cost")?,
             row: ResultRow {
                 method: field(fields, "method")?.to_string(),
                 prior: field(fields, "prior")?.to_string(),
+                planner: field(fields, "planner")?.to_string(),
                 seed: count("seed")?,
                 metrics: Metrics::parse(fields)?,
             },
@@ -400,6 +457,7 @@ pub fn read_result_rows(path: &Path) -> Result<Vec<ResultRow>> {
         Ok(ResultRow {
             method: field(fields, "method")?.to_string(),
             prior: field(fields, "prior")?.to_string(),
+            planner: field(fields, "planner")?.to_string(),
             seed: s.parse::<u64>().map_err(|_| bad("seed", s))?,
             metrics: Metrics::parse(fields)?,
         })
@@ -461,6 +519,7 @@ mod tests {
         ResultRow {
             method: method.into(),
             prior: "paper".into(),
+            planner: "paper".into(),
             seed,
             metrics: m,
         }
@@ -485,15 +544,20 @@ mod tests {
         let text = std::fs::read_to_string(&p).unwrap();
         assert!(
             text.starts_with(
-                "method,prior,seed,sum_len_m,sum_alpha_d,fitness,augmented_occupancy,coverage,\
-                 updates_median,conflict_share,fitness_observed,wall_recall,free_accuracy,\
-                 cross_entropy,routes_through_obstacles,route_unobserved_share\n"
+                "method,prior,planner,seed,sum_len_m,sum_alpha_d,fitness,augmented_occupancy,\
+                 coverage,updates_median,conflict_share,fitness_observed,wall_recall,\
+                 free_accuracy,cross_entropy,routes_through_obstacles,route_unobserved_share,\
+                 routes,found,collide,arrived,length_ratio,min_clearance_m\n"
             ),
             "{text}"
         );
-        assert!(text.contains("bayes,paper,1,1.5,1.5,0.8,10.0,0.5,3.0,0.25,0.8,0.6,0.97,0.3,1,0.1\n"));
+        assert!(text.contains(
+            "bayes,paper,paper,1,1.5,1.5,0.8,10.0,0.5,3.0,0.25,0.8,0.6,0.97,0.3,1,0.1,,,,,,\n"
+        ));
         assert!(
-            text.contains("fuzzy-dombi,paper,1,,,0.7,10.0,0.5,3.0,0.25,0.7,0.6,0.97,0.3,,\n"),
+            text.contains(
+                "fuzzy-dombi,paper,paper,1,,,0.7,10.0,0.5,3.0,0.25,0.7,0.6,0.97,0.3,,,,,,,,\n"
+            ),
             "{text}"
         );
         assert_eq!(read_result_rows(&p).unwrap(), rows);
@@ -507,6 +571,7 @@ mod tests {
             iterations: 1000,
             slip_scale: 1.0,
             pose: PoseSource::Truth,
+            explore: ExplorePolicy::Frontier,
         };
         let mut rows = vec![UnitRow {
             unit: 3,

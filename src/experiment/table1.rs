@@ -42,7 +42,7 @@ use crate::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
 use crate::fusion::CellCounters;
 use crate::fusion::{EvidenceGrid, Prior, PriorChoice, Rule};
 use crate::planning::astar::{Connectivity, PlanOptions};
-use crate::planning::routes::{plan_routes, Pair};
+use crate::planning::routes::{plan_routes, Pair, Planner};
 use crate::plot::map::{cells_to_world, plot_map, Overlay};
 use crate::robot::khepera::Pose;
 use crate::robot::sonar::{
@@ -456,6 +456,7 @@ pub fn run_table1(
     let ideal = arena.ideal_map(spec);
     let pairs = config.pairs.pairs(&arena, spec, stream::TABLE1_PAIRS)?;
     let dist = perimeter_distances(&ideal);
+    let planner = Planner::Paper(PlanOptions::connected(config.connectivity));
 
     let per_seed = config.methods.len()
         + (config.priors.len() - 1) * config.methods.iter().filter(|m| m.takes_a_prior()).count();
@@ -477,8 +478,11 @@ pub fn run_table1(
         ));
         for (method, prior, map) in maps {
             let scores = score_map(&map, &ideal)?;
-            let routes = if method.planned() {
-                plan_routes(&map, &pairs, &PlanOptions::connected(config.connectivity))?
+            let routes: Vec<Vec<(usize, usize)>> = if method.planned() {
+                plan_routes(&map, &[], &pairs, &planner, "the start/goal pairs")?
+                    .into_iter()
+                    .flatten()
+                    .collect()
             } else {
                 Vec::new()
             };
@@ -488,6 +492,7 @@ pub fn run_table1(
             rows.push(ResultRow {
                 method: method.name().to_string(),
                 prior: prior.clone(),
+                planner: if method.planned() { "paper" } else { "none" }.to_string(),
                 seed,
                 metrics: Metrics::of_map(totals, &scores, &d),
             });

@@ -16,6 +16,9 @@ use crate::evaluation::metrics::{score_map, MapScores};
 use crate::fusion::{PriorChoice, Rule};
 use crate::mapping::config::{MapConfig, PoseSource};
 use crate::planning::astar::Connectivity;
+use crate::evaluation::drive::DriveConfig;
+use crate::planning::costmap::CostmapConfig;
+use crate::planning::routes::PlannerKind;
 use crate::support::error::Result;
 use crate::world::grid::Grid;
 use serde::{Deserialize, Serialize};
@@ -37,6 +40,13 @@ pub struct Table2Config {
     pub priors: Vec<PriorChoice>,
     /// A* neighbourhood.
     pub connectivity: Connectivity,
+    /// The planners every map is planned on: `paper` (eq. 27, the
+    /// reproduction) and/or `costmap` (nav2's conventions, the body inflated).
+    pub planners: Vec<PlannerKind>,
+    /// The costmap planner's settings.
+    pub costmap: CostmapConfig,
+    /// How every found route is driven in the true arena.
+    pub drive: DriveConfig,
     /// Base cost λ of the route cost Σ (λ + μ); 0 is the paper's eq. (27).
     pub base_cost: f64,
     /// Floor under μ when A* reads a map, the same for every rule (0: none).
@@ -55,6 +65,9 @@ impl Default for Table2Config {
             rules: crate::fusion::pinfo::DEFAULT_RULES.to_vec(),
             priors: vec![PriorChoice::Paper, PriorChoice::Model],
             connectivity: Connectivity::Eight,
+            planners: vec![PlannerKind::Paper],
+            costmap: CostmapConfig::default(),
+            drive: DriveConfig::default(),
             base_cost: 0.0,
             mu_floor: 0.0,
             map: MapConfig::default(),
@@ -82,6 +95,9 @@ impl Table2Config {
             pairs: self.pairs.clone(),
             connectivity: self.connectivity,
             mu_floor: self.mu_floor,
+            planners: self.planners.clone(),
+            costmap: self.costmap,
+            drive: self.drive,
             routes: true,
             checkpoints: false,
             keep: Keep::All,

@@ -2,6 +2,7 @@
 //! keys of the experiment configs.
 
 use crate::robot::khepera::ir::IrProfile;
+use super::frontier::FrontierConfig;
 use crate::robot::khepera::sim::ExploreConfig;
 use crate::fusion::Clamp;
 use crate::support::error::{Error, Result};
@@ -43,6 +44,40 @@ impl std::str::FromStr for PoseSource {
     }
 }
 
+/// How the robot chooses where to go while it maps.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExplorePolicy {
+    /// Braitenberg obstacle avoidance with a slow wander (the paper's).
+    Braitenberg,
+    /// Frontier exploration ([`super::frontier`]).
+    Frontier,
+}
+
+impl ExplorePolicy {
+    /// `braitenberg` or `frontier`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ExplorePolicy::Braitenberg => "braitenberg",
+            ExplorePolicy::Frontier => "frontier",
+        }
+    }
+}
+
+impl std::str::FromStr for ExplorePolicy {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "braitenberg" => Ok(ExplorePolicy::Braitenberg),
+            "frontier" => Ok(ExplorePolicy::Frontier),
+            _ => Err(Error::field(
+                "explore",
+                format!("must be `braitenberg` or `frontier`, got `{s}`"),
+            )),
+        }
+    }
+}
+
 /// Settings of one mapping run: the `map` command's flags and the map keys
 /// of the experiment configs. Defaults (the paper's run) are in [`Default`].
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -65,7 +100,14 @@ pub struct MapConfig {
     /// (`clamp = [lo, hi]`); none by default: readings are bounded instead
     /// ([`crate::fusion::bound`]).
     pub clamp: Option<Clamp>,
-    pub explore: ExploreConfig,
+    /// How the robot explores: `braitenberg` (the paper's obstacle
+    /// avoidance, the reproduction) or `frontier` (frontier exploration).
+    pub explore: ExplorePolicy,
+    /// The frontier explorer's settings (used with `explore = "frontier"`).
+    pub frontier: FrontierConfig,
+    /// The simulated robot: sensing period, Braitenberg cruise speed and
+    /// wander, odometry slip.
+    pub robot: ExploreConfig,
     /// IR profile the simulated robot senses with: a profile file
     /// (`irmodel calibrate` writes one); `None`: the built-in default.
     pub ir_profile: Option<String>,
@@ -81,7 +123,8 @@ impl MapConfig {
         if self.iterations == 0 {
             return Err(Error::field("iterations", "must be at least 1"));
         }
-        self.explore.validate().map_err(|e| e.within("explore"))?;
+        self.robot.validate().map_err(|e| e.within("robot"))?;
+        self.frontier.validate().map_err(|e| e.within("frontier"))?;
         // Every iteration updates at least one cell: a bound checked before
         // the model (and so the local map's size) is known.
         crate::support::limits::current().check(
@@ -111,7 +154,9 @@ impl Default for MapConfig {
             calibrate_every: DEFAULT_CALIBRATE_EVERY,
             pose: PoseSource::Odometry,
             clamp: None,
-            explore: ExploreConfig::default(),
+            explore: ExplorePolicy::Braitenberg,
+            frontier: FrontierConfig::default(),
+            robot: ExploreConfig::default(),
             ir_profile: None,
         }
     }

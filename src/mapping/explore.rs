@@ -1,14 +1,17 @@
-//! The loop of Fig. 17 up to the local map: the robot moves under
-//! Braitenberg avoidance, reads its IR sensors and encoders, estimates its
-//! pose by dead reckoning (re-calibrated every K iterations), and the
-//! inverse sensor model turns each reading into a local map.
+//! The loop of Fig. 17 up to the local map: the robot moves (under
+//! Braitenberg avoidance, the paper's, or toward frontiers), reads its IR
+//! sensors and encoders, estimates its pose by dead reckoning
+//! (re-calibrated every K iterations), and the inverse sensor model turns
+//! each reading into a local map.
 
-use super::config::{MapConfig, PoseSource};
+use super::config::{ExplorePolicy, MapConfig, PoseSource};
+use super::frontier::FrontierExplorer;
 use super::reach::{cells_in_reach, check_local_size};
 use super::InverseModel;
 use crate::robot::khepera::ir::IrSensors;
 use crate::robot::khepera::sim::{random_free_pose, Explorer};
 use crate::robot::khepera::Pose;
+use crate::fusion::Prior;
 use crate::support::error::Result;
 use crate::support::rng::{rng_for, stream};
 use crate::world::arena::Arena;
@@ -27,6 +30,9 @@ pub struct Sensed<'a> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunStats {
     pub spec: GridSpec,
+    /// Sensing iterations run: the budget, or fewer when frontier
+    /// exploration found no frontier left.
+    pub iterations: usize,
     /// Steps whose translation a wall blocked.
     pub collisions: u64,
     /// Mean distance between the pose used for mapping and the true one (m).
@@ -34,9 +40,10 @@ pub struct RunStats {
 }
 
 /// The loop of Fig. 17 up to the local map: runs the robot in `arena` for
-/// `config.iterations` sensing iterations, turns every reading into a
-/// local map with `model` (one batched call per reading), bounds it, and
-/// hands it to `visit` with the iteration number.
+/// `config.iterations` sensing iterations (frontier exploration may stop
+/// sooner), turns every reading into a local map with `model` (one batched
+/// call per reading), bounds it, and hands it to `visit` with the
+/// iteration number.
 pub fn explore<M: InverseModel>(
     arena: &Arena,
     model: &M,
@@ -51,13 +58,31 @@ pub fn explore<M: InverseModel>(
         arena,
         start,
         IrSensors::new(config.profile()?),
-        config.explore,
+        config.robot,
         config.seed,
     );
+    let mut frontier = match config.explore {
+        ExplorePolicy::Braitenberg => None,
+        ExplorePolicy::Frontier => {
+            let prior = model
+                .base_rate()
+                .and_then(|pi| Prior::of_base_rate(pi).ok())
+                .unwrap_or(Prior::PAPER);
+            Some(FrontierExplorer::new(spec, prior, config.frontier))
+        }
+    };
     let (mut cells, mut local) = (Vec::new(), Vec::new());
     let mut err_sum = 0.0;
+    let mut ran = 0;
     for it in 1..=config.iterations {
-        let step = robot.step(arena);
+        let step = match frontier.as_mut() {
+            None => robot.step(arena),
+            Some(f) => robot.step_steered(arena, config.frontier.follow.control_substeps, |bot| {
+                let (estimate, ir) = (bot.odometry.pose, *bot.last_ir());
+                f.command(it, estimate, &ir, || bot.avoidance_speeds())
+            }),
+        };
+        ran = it;
         let mut estimate = step.estimate;
         if config.calibrate_every > 0 && it % config.calibrate_every == 0 {
             robot.calibrate();
@@ -70,6 +95,9 @@ pub fn explore<M: InverseModel>(
         err_sum += (pose.position() - step.true_pose.position()).norm();
         cells_in_reach(&spec, &pose, radius, &mut cells, &mut local);
         let p = crate::fusion::bound_readings(model.predict(&step.ir, &local));
+        if let Some(f) = frontier.as_mut() {
+            f.observe(&cells, &p);
+        }
         visit(
             it,
             Sensed {
@@ -79,10 +107,14 @@ pub fn explore<M: InverseModel>(
                 pose,
             },
         );
+        if frontier.as_ref().is_some_and(FrontierExplorer::finished) {
+            break;
+        }
     }
     Ok(RunStats {
         spec,
+        iterations: ran,
         collisions: robot.drive.collisions,
-        mean_pose_error_m: err_sum / config.iterations as f64,
+        mean_pose_error_m: err_sum / ran.max(1) as f64,
     })
 }

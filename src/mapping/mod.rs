@@ -9,12 +9,14 @@
 //! addition of pseudo-information per cell, eq. 11/15) and written back.
 //! The global map starts at P = 1/2 everywhere.
 //!
-//! Files in dependency order: [`config`] (the settings of a run) →
-//! [`reach`] (the cells a local map covers) → [`explore`] (the loop up to
-//! the local map) → [`survey`] (every rule fused online, the paths kept).
+//! Files in dependency order: [`frontier`] (frontier exploration) →
+//! [`config`] (the settings of a run) → [`reach`] (the cells a local map
+//! covers) → [`explore`] (the loop up to the local map) → [`survey`]
+//! (every rule fused online, the paths kept).
 
 pub mod config;
 pub mod explore;
+pub mod frontier;
 pub mod reach;
 pub mod survey;
 

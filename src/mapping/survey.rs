@@ -20,6 +20,9 @@ use crate::world::grid::{Grid, GridSpec, ProbabilityGrid};
 pub struct OnlineSurvey {
     pub spec: GridSpec,
     pub fusion: OnlineFusion,
+    /// Sensing iterations run (fewer than asked when frontier exploration
+    /// ran out of frontiers).
+    pub iterations: usize,
     /// The true and the estimated path, if asked for (they grow with the
     /// iterations, 48 bytes per iteration).
     pub true_path: Vec<Pose>,
@@ -89,6 +92,7 @@ pub fn survey_online<M: InverseModel>(
         fused_cells,
         collisions: stats.collisions,
         mean_pose_error_m: stats.mean_pose_error_m,
+        iterations: stats.iterations,
     })
 }
 

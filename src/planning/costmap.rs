@@ -6,12 +6,19 @@
 //!
 //! - **Lethal:** an observed cell whose P is above `occupied_thresh`
 //!   (map_server's 0.65).
+//! - **Uncertain:** an observed cell whose P lies between `free_thresh`
+//!   (map_server's 0.196) and `occupied_thresh` counts as unknown, as
+//!   map_server's trinary mode reads it (a negative `free_thresh` turns
+//!   this off).
 //! - **Unknown:** a never-observed cell (its reading count is 0) is
 //!   lethal, as with nav2's `allow_unknown: false`; with `allow_unknown`
-//!   it is passable at cost `unknown_cost`. Unknown cells are not
-//!   inflated (nav2's `inflate_unknown: false`).
+//!   it is passable at cost `unknown_cost`. With `inflate_unknown` (nav2's
+//!   parameter; on for routes, off for the frontier explorer, which must
+//!   drive up to the unknown) unknown cells are inflated like lethal ones:
+//!   the inside of a wall is never observed, so where the map misses a
+//!   stretch of the wall's face only its unknown inside marks it.
 //! - **Inflation:** with d the distance from a cell centre to the nearest
-//!   lethal cell centre and r the inscribed radius (the robot's radius plus
+//!   lethal (or inflated unknown) cell centre and r the inscribed radius (the robot's radius plus
 //!   a padding), d ≤ r is inscribed (253: the disc would touch the
 //!   obstacle), and beyond it the cost is 252·exp(−k·(d − r)) up to the
 //!   inflation radius (nav2's inflation layer; k = `cost_scaling_factor`).
@@ -49,10 +56,15 @@ pub struct CostmapConfig {
     pub padding_m: f64,
     /// P above which an observed cell is lethal.
     pub occupied_thresh: f64,
+    /// P at or below which an observed cell is free; between the two it
+    /// counts as unknown.
+    pub free_thresh: f64,
     /// Never-observed cells are passable at `unknown_cost` instead of lethal.
     pub allow_unknown: bool,
     /// The cost of an unknown cell when `allow_unknown` (0..=252).
     pub unknown_cost: u8,
+    /// Inflate never-observed cells like lethal ones.
+    pub inflate_unknown: bool,
     /// How far the inflation reaches from a lethal cell (m).
     pub inflation_radius_m: f64,
     /// k of the exponential decay beyond the inscribed radius (1/m).
@@ -67,11 +79,13 @@ impl Default for CostmapConfig {
             robot_radius_m: crate::robot::khepera::BODY_RADIUS,
             padding_m: 0.005,
             occupied_thresh: 0.65,
+            free_thresh: 0.196,
             allow_unknown: false,
             unknown_cost: 128,
-            inflation_radius_m: 0.08,
-            cost_scaling_factor: 60.0,
-            cost_weight: 3.0,
+            inflate_unknown: true,
+            inflation_radius_m: 0.0875,
+            cost_scaling_factor: 24.0,
+            cost_weight: 2.0,
         }
     }
 }
@@ -95,6 +109,15 @@ impl CostmapConfig {
             return Err(Error::field(
                 "padding_m",
                 format!("must be in [0, 1] m, got {}", self.padding_m),
+            ));
+        }
+        if !(self.free_thresh < self.occupied_thresh && self.free_thresh.is_finite()) {
+            return Err(Error::field(
+                "free_thresh",
+                format!(
+                    "must be below occupied_thresh ({}), got {}",
+                    self.occupied_thresh, self.free_thresh
+                ),
             ));
         }
         if !(self.occupied_thresh > 0.0 && self.occupied_thresh < 1.0) {
@@ -150,7 +173,14 @@ impl Costmap {
         let lethal: Vec<bool> = (0..spec.len())
             .map(|i| !unknown[i] && map.data[i] > cfg.occupied_thresh)
             .collect();
-        let dist = distance_transform(spec, &lethal);
+        let uncertain = |i: usize| !lethal[i] && map.data[i] > cfg.free_thresh;
+        let unknown: Vec<bool> = (0..spec.len()).map(|i| unknown[i] || uncertain(i)).collect();
+        let sources: Vec<bool> = if cfg.inflate_unknown {
+            (0..spec.len()).map(|i| lethal[i] || unknown[i]).collect()
+        } else {
+            lethal.clone()
+        };
+        let dist = distance_transform(spec, &sources);
         let r = cfg.inscribed_m();
         let data = (0..spec.len())
             .map(|i| {
@@ -193,15 +223,34 @@ impl Costmap {
     /// or `None` when the goal cannot be reached. Errors for a cell off the
     /// map.
     pub fn plan(&self, start: (usize, usize), goal: (usize, usize)) -> Result<Option<Vec<(usize, usize)>>> {
+        self.check_cell("start", start)?;
+        self.check_cell("goal", goal)?;
+        let reach = self.search(start, Some(goal));
+        Ok(reach.route_to(goal))
+    }
+
+    /// Cheapest routes from `start` to every cell it can reach (Dijkstra;
+    /// only the start's zone is exempt from the inscribed cost).
+    pub fn reach(&self, start: (usize, usize)) -> Result<Reach> {
+        self.check_cell("start", start)?;
+        Ok(self.search(start, None))
+    }
+
+    fn check_cell(&self, name: &str, (c, r): (usize, usize)) -> Result<()> {
         let spec = self.spec();
-        for (name, (c, r)) in [("start", start), ("goal", goal)] {
-            if c >= spec.width || r >= spec.height {
-                return Err(Error::invalid(format!(
-                    "{name} cell ({c}, {r}) is outside the {}×{} map",
-                    spec.width, spec.height
-                )));
-            }
+        if c >= spec.width || r >= spec.height {
+            return Err(Error::invalid(format!(
+                "{name} cell ({c}, {r}) is outside the {}×{} map",
+                spec.width, spec.height
+            )));
         }
+        Ok(())
+    }
+
+    /// A* toward `goal` (stopping there), or Dijkstra over everything
+    /// reachable without one.
+    fn search(&self, start: (usize, usize), goal: Option<(usize, usize)>) -> Reach {
+        let spec = self.spec();
         // The start and goal zones: within the inscribed radius of either end.
         let zone = (self.inscribed_m / spec.resolution).ceil() as usize;
         let near = |i: usize, end: (usize, usize)| {
@@ -210,31 +259,27 @@ impl Costmap {
             dc <= zone && dr <= zone && ((dc * dc + dr * dr) as f64).sqrt() <= zone as f64
         };
         let enterable = |i: usize| {
-            Costmap::passable(self.cost.data[i]) || near(i, start) || near(i, goal)
+            Costmap::passable(self.cost.data[i])
+                || near(i, start)
+                || goal.is_some_and(|g| near(i, g))
         };
-        let (s, t) = (spec.index(start.0, start.1), spec.index(goal.0, goal.1));
-        let h = |i: usize| octile(spec.col_row(i), goal) * spec.resolution;
-        let mut g = vec![f64::INFINITY; spec.len()];
+        let s = spec.index(start.0, start.1);
+        let t = goal.map(|g| spec.index(g.0, g.1));
+        let h = |i: usize| goal.map_or(0.0, |g| octile(spec.col_row(i), g) * spec.resolution);
+        let mut dist = vec![f64::INFINITY; spec.len()];
         let mut parent = vec![usize::MAX; spec.len()];
         let mut closed = vec![false; spec.len()];
         let mut open = BinaryHeap::new();
         let mut seq = 0u64;
-        g[s] = 0.0;
+        dist[s] = 0.0;
         open.push(Node::new(h(s), seq, s));
         while let Some(Node { index: i, .. }) = open.pop() {
             if closed[i] {
                 continue;
             }
             closed[i] = true;
-            if i == t {
-                let mut cells = vec![spec.col_row(t)];
-                let mut k = t;
-                while k != s {
-                    k = parent[k];
-                    cells.push(spec.col_row(k));
-                }
-                cells.reverse();
-                return Ok(Some(cells));
+            if Some(i) == t {
+                break;
             }
             let (c, r) = spec.col_row(i);
             for (dc, dr) in STEPS {
@@ -259,16 +304,50 @@ impl Costmap {
                     1.0
                 } * spec.resolution;
                 let c = f64::from(self.cost.data[j].min(MAX_PASSABLE));
-                let cost = g[i] + len * (1.0 + self.cost_weight * c / f64::from(MAX_PASSABLE));
-                if cost < g[j] {
-                    g[j] = cost;
+                let cost = dist[i] + len * (1.0 + self.cost_weight * c / f64::from(MAX_PASSABLE));
+                if cost < dist[j] {
+                    dist[j] = cost;
                     parent[j] = i;
                     seq += 1;
                     open.push(Node::new(cost + h(j), seq, j));
                 }
             }
         }
-        Ok(None)
+        Reach {
+            spec,
+            start: s,
+            dist,
+            parent,
+        }
+    }
+}
+
+/// The cheapest routes from one start cell: every reached cell's cost
+/// (weighted metres) and its predecessor.
+#[derive(Clone, Debug)]
+pub struct Reach {
+    spec: GridSpec,
+    start: usize,
+    /// The cost of the cheapest route to each cell (+∞: not reached).
+    pub dist: Vec<f64>,
+    parent: Vec<usize>,
+}
+
+impl Reach {
+    /// The cheapest route to `cell`, start first, if it was reached.
+    pub fn route_to(&self, cell: (usize, usize)) -> Option<Vec<(usize, usize)>> {
+        let t = self.spec.index(cell.0, cell.1);
+        if !self.dist[t].is_finite() {
+            return None;
+        }
+        let mut cells = vec![cell];
+        let mut k = t;
+        while k != self.start {
+            k = self.parent[k];
+            cells.push(self.spec.col_row(k));
+        }
+        cells.reverse();
+        Some(cells)
     }
 }
 

@@ -1,7 +1,14 @@
-//! The routes of a set of start/goal pairs on one map: the one function
-//! every experiment and command plans its routes with.
+//! The routes of a set of start/goal pairs on one map, under either
+//! planner: the one function every experiment and command plans its routes
+//! with.
+//!
+//! - `paper`: A* on the probabilistic grid (eqs. 26–32, [`super::astar`]):
+//!   every cell passable at cost λ + μ; the reproduction.
+//! - `costmap`: A* on a navigation costmap after nav2's conventions
+//!   ([`super::costmap`]): the body inflated, unknown cells lethal.
 
 use super::astar::{astar_with, PlanOptions};
+use super::costmap::{Costmap, CostmapConfig};
 use crate::support::error::{Error, Result};
 use crate::world::geometry::Vec2;
 use crate::world::grid::ProbabilityGrid;
@@ -14,20 +21,94 @@ pub struct Pair {
     pub goal: [f64; 2],
 }
 
-/// The A* routes of `pairs` on `map` under `opts` (cells, row 0 at the
-/// bottom), in pair order. A point off the map is an error naming it.
+/// A planner and its settings.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Planner {
+    /// Eq. (27) A* with base cost λ and μ floor.
+    Paper(PlanOptions),
+    /// A* on the nav2-style costmap.
+    Costmap(CostmapConfig),
+}
+
+/// Which planner, as configs and `--planner` name it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PlannerKind {
+    Paper,
+    Costmap,
+}
+
+impl PlannerKind {
+    /// `paper` or `costmap`.
+    pub fn name(self) -> &'static str {
+        match self {
+            PlannerKind::Paper => "paper",
+            PlannerKind::Costmap => "costmap",
+        }
+    }
+}
+
+impl std::str::FromStr for PlannerKind {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "paper" => Ok(PlannerKind::Paper),
+            "costmap" => Ok(PlannerKind::Costmap),
+            _ => Err(Error::field(
+                "planner",
+                format!("must be `paper` or `costmap`, got `{s}`"),
+            )),
+        }
+    }
+}
+
+impl Planner {
+    pub fn kind(&self) -> PlannerKind {
+        match self {
+            Planner::Paper(_) => PlannerKind::Paper,
+            Planner::Costmap(_) => PlannerKind::Costmap,
+        }
+    }
+}
+
+/// The routes of `pairs` on `map` (cells, row 0 at the bottom), in pair
+/// order; `None` for a pair the planner finds no route for (never with the
+/// paper's planner, where every cell is passable). `unknown` marks the
+/// cells never observed (the costmap's unknown). A pair's point off the
+/// map is an error naming it and `source` (where the pairs came from).
 pub fn plan_routes(
     map: &ProbabilityGrid,
+    unknown: &[bool],
     pairs: &[Pair],
-    opts: &PlanOptions,
-) -> Result<Vec<Vec<(usize, usize)>>> {
+    planner: &Planner,
+    source: &str,
+) -> Result<Vec<Option<Vec<(usize, usize)>>>> {
     let cell = |p: [f64; 2]| {
-        map.spec
-            .cell_of(Vec2::new(p[0], p[1]))
-            .ok_or_else(|| Error::invalid(format!("point ({}, {}) is off the map", p[0], p[1])))
+        map.spec.cell_of(Vec2::new(p[0], p[1])).ok_or_else(|| {
+            Error::invalid(format!(
+                "{source}: point ({}, {}) is off the map",
+                p[0], p[1]
+            ))
+        })
     };
-    pairs
-        .iter()
-        .map(|pair| Ok(astar_with(map, cell(pair.start)?, cell(pair.goal)?, opts)?.cells))
-        .collect()
+    let ends = |pair: &Pair| -> Result<_> { Ok((cell(pair.start)?, cell(pair.goal)?)) };
+    match planner {
+        Planner::Paper(opts) => pairs
+            .iter()
+            .map(|pair| {
+                let (s, g) = ends(pair)?;
+                Ok(Some(astar_with(map, s, g, opts)?.cells))
+            })
+            .collect(),
+        Planner::Costmap(cfg) => {
+            let costmap = Costmap::new(map, unknown, cfg);
+            pairs
+                .iter()
+                .map(|pair| {
+                    let (s, g) = ends(pair)?;
+                    costmap.plan(s, g)
+                })
+                .collect()
+        }
+    }
 }

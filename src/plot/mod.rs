@@ -4,18 +4,19 @@
 //!
 //! Files in dependency order: [`arena`] → [`map`] → [`ir`] → [`pinfo`] →
 //! [`calibration`] → [`local_maps`] → [`evaluate`] → [`training`] →
-//! [`experiment`] → [`frontier`] → [`persistence`]; each also uses this
+//! [`experiment`] → [`frontier`] → [`curves`]; each also uses this
 //! folder's helpers.
 
 pub mod arena;
 pub mod calibration;
+pub mod curves;
 pub mod evaluate;
 pub mod experiment;
 pub mod frontier;
 pub mod ir;
 pub mod local_maps;
 pub mod map;
-pub mod persistence;
+
 pub mod pinfo;
 pub mod training;
 

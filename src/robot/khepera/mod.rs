@@ -8,11 +8,12 @@
 //! Files in dependency order: [`profile`] (the IR model's parameters) →
 //! [`ir`] (the sensors) → [`ir_columns`] (readings in CSV files) →
 //! [`drive`] (wheels, encoders, odometry) → [`braitenberg`] (avoidance) →
-//! [`sim`] (the exploring robot).
+//! [`follow`] (pure pursuit along a route) → [`sim`] (the exploring robot).
 
 pub mod braitenberg;
 pub mod ir_columns;
 pub mod drive;
+pub mod follow;
 pub mod ir;
 pub mod profile;
 pub mod sim;

@@ -139,17 +139,48 @@ impl Explorer {
     /// (reacting to the last reading), then read the IR sensors and
     /// encoders and update the dead-reckoning estimate.
     pub fn step(&mut self, arena: &Arena) -> SenseStep {
-        let (vl, vr) = self
-            .avoidance
-            .wheel_speeds(&self.last_ir, &mut self.wander_rng);
-        let ticks = self.drive.drive(
-            arena,
-            vl,
-            vr,
-            self.config.sensing_period,
-            &mut self.slip_rng,
-        );
-        self.odometry.update(ticks);
+        let (vl, vr) = self.avoidance_speeds();
+        self.step_with(arena, vl, vr)
+    }
+
+    /// The Braitenberg wheel speeds (left, right) for the last reading.
+    pub fn avoidance_speeds(&mut self) -> (f64, f64) {
+        self.avoidance
+            .wheel_speeds(&self.last_ir, &mut self.wander_rng)
+    }
+
+    /// The last IR reading.
+    pub fn last_ir(&self) -> &IrReading {
+        &self.last_ir
+    }
+
+    /// One sensing iteration with the wheels at (`vl`, `vr`) m/s: drive for
+    /// a sensing period, then read the IR sensors and encoders and update
+    /// the dead-reckoning estimate.
+    pub fn step_with(&mut self, arena: &Arena, vl: f64, vr: f64) -> SenseStep {
+        self.step_steered(arena, 1, |_| (vl, vr))
+    }
+
+    /// One sensing iteration under a controller that runs `substeps` times
+    /// per sensing period: each time `steer` sets the wheel speeds (m/s)
+    /// from the robot as it is (its estimate updated from the encoders after
+    /// every sub-step, its last IR reading); then the IR sensors are read.
+    pub fn step_steered(
+        &mut self,
+        arena: &Arena,
+        substeps: usize,
+        mut steer: impl FnMut(&mut Explorer) -> (f64, f64),
+    ) -> SenseStep {
+        let n = substeps.max(1);
+        let dt = self.config.sensing_period / n as f64;
+        let mut ticks = Ticks { left: 0, right: 0 };
+        for _ in 0..n {
+            let (vl, vr) = steer(self);
+            let t = self.drive.drive(arena, vl, vr, dt, &mut self.slip_rng);
+            self.odometry.update(t);
+            ticks.left += t.left;
+            ticks.right += t.right;
+        }
         let ir = self
             .sensors
             .read(arena, &self.drive.pose, Some(&mut self.noise_rng));

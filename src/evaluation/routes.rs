@@ -1,0 +1,183 @@
+//! Every route judged in the true arena, as a robot with a body would meet
+//! it: whether the robot's disc swept along the route's polyline overlaps
+//! a true obstacle (exact geometry against the arena's shapes, not cell
+//! centres), how close it comes, and how long the route is against the
+//! oracle's: the shortest route on the true map with the body inflated.
+
+use crate::planning::costmap::{waypoints, Costmap, CostmapConfig};
+use crate::planning::routes::Pair;
+use crate::robot::khepera::BODY_RADIUS;
+use crate::world::arena::Arena;
+use crate::world::geometry::Vec2;
+use crate::world::grid::{Grid, GridSpec};
+use crate::world::ideal::CellClass;
+
+/// A route's geometry in the true arena.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Geometry {
+    /// The smallest gap between the body swept along the route and a true
+    /// surface (m): the centre line's clearance minus the body radius;
+    /// negative where the body overlaps an obstacle.
+    pub min_clearance_m: f64,
+    /// The body overlaps a true obstacle somewhere along the route.
+    pub collides: bool,
+    /// The polyline's length (m).
+    pub length_m: f64,
+}
+
+/// The geometry of the polyline `points` for a body of radius `radius`.
+pub fn geometry(arena: &Arena, points: &[Vec2], radius: f64) -> Geometry {
+    let centre = match points {
+        [] => f64::INFINITY,
+        [p] => {
+            if arena.is_occupied(*p) {
+                0.0
+            } else {
+                arena.clearance(*p)
+            }
+        }
+        _ => points
+            .windows(2)
+            .map(|w| arena.segment_clearance(w[0], w[1]))
+            .fold(f64::INFINITY, f64::min),
+    };
+    let length_m = points.windows(2).map(|w| (w[1] - w[0]).norm()).sum();
+    Geometry {
+        min_clearance_m: centre - radius,
+        collides: centre < radius,
+        length_m,
+    }
+}
+
+/// The oracle: the shortest route of every pair on the true map, the body
+/// (radius `radius`, no padding) inflated, planned by the costmap's A*
+/// with no cost but length; `None` where the pair has no safe route.
+pub fn oracle_lengths(
+    ideal: &Grid<CellClass>,
+    arena: &Arena,
+    pairs: &[Pair],
+    radius: f64,
+) -> Vec<Option<f64>> {
+    let spec = ideal.spec;
+    let p = Grid {
+        spec,
+        data: ideal
+            .data
+            .iter()
+            .map(|c| if c.is_occupied() { 1.0 } else { 0.0 })
+            .collect(),
+    };
+    let cfg = CostmapConfig {
+        robot_radius_m: radius,
+        padding_m: 0.0,
+        cost_weight: 0.0,
+        ..CostmapConfig::default()
+    };
+    let costmap = Costmap::new(&p, &vec![false; spec.len()], &cfg);
+    pairs
+        .iter()
+        .map(|pair| {
+            let (s, g) = (cell(&spec, pair.start)?, cell(&spec, pair.goal)?);
+            let cells = costmap.plan(s, g).ok()??;
+            let mut pts = waypoints(&spec, &cells);
+            pin_ends(&mut pts, pair);
+            Some(geometry(arena, &pts, radius).length_m)
+        })
+        .collect()
+}
+
+fn cell(spec: &GridSpec, p: [f64; 2]) -> Option<(usize, usize)> {
+    spec.cell_of(Vec2::new(p[0], p[1]))
+}
+
+/// A route's waypoints from its cells, with its ends moved onto the pair's
+/// exact start and goal (the cells only hold them to within half a cell).
+pub fn route_points(spec: &GridSpec, cells: &[(usize, usize)], pair: &Pair) -> Vec<Vec2> {
+    let mut pts = waypoints(spec, cells);
+    pin_ends(&mut pts, pair);
+    pts
+}
+
+fn pin_ends(pts: &mut Vec<Vec2>, pair: &Pair) {
+    let (s, g) = (
+        Vec2::new(pair.start[0], pair.start[1]),
+        Vec2::new(pair.goal[0], pair.goal[1]),
+    );
+    match pts.len() {
+        0 => {}
+        1 => {
+            pts[0] = s;
+            pts.push(g);
+        }
+        n => {
+            pts[0] = s;
+            pts[n - 1] = g;
+        }
+    }
+}
+
+/// The Khepera's body radius, the default of every judgement.
+pub const ROBOT_RADIUS_M: f64 = BODY_RADIUS;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::path::Path;
+
+    fn arena() -> Arena {
+        Arena::from_toml(
+            Path::new("t.toml"),
+            "name='t'\nsize=[1.0,1.0]\n[[obstacles]]\nrect=[0.45,0.0,0.55,0.7]\n",
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_route_through_the_wall_collides_and_one_around_it_does_not() {
+        let a = arena();
+        let through = [Vec2::new(0.2, 0.3), Vec2::new(0.8, 0.3)];
+        let g = geometry(&a, &through, 0.0275);
+        assert!(g.collides && g.min_clearance_m < 0.0);
+        assert!((g.length_m - 0.6).abs() < 1e-12);
+        let around = [
+            Vec2::new(0.2, 0.3),
+            Vec2::new(0.5, 0.85),
+            Vec2::new(0.8, 0.3),
+        ];
+        let g = geometry(&a, &around, 0.0275);
+        assert!(!g.collides, "{g:?}");
+        // closest approach: the corner (0.5, 0.7) from the apex line (0.85): 0.15 at most
+        assert!(g.min_clearance_m > 0.0 && g.min_clearance_m < 0.15);
+        // grazing the wall's top closer than the body: a collision
+        let graze = [Vec2::new(0.3, 0.72), Vec2::new(0.7, 0.72)];
+        assert!(geometry(&a, &graze, 0.0275).collides);
+        assert!(!geometry(&a, &graze, 0.01).collides);
+    }
+
+    #[test]
+    fn the_oracle_goes_around_and_is_longer_than_the_straight_line() {
+        let a = arena();
+        let spec = a.grid_spec(0.01, 1);
+        let ideal = a.ideal_map(spec);
+        let pairs = [Pair {
+            start: [0.2, 0.3],
+            goal: [0.8, 0.3],
+        }];
+        let len = oracle_lengths(&ideal, &a, &pairs, 0.0275)[0].unwrap();
+        // around the wall's top with the body's clearance: about 2·√(0.3² + 0.44²)
+        assert!(len > 0.9 && len < 1.25, "{len}");
+        // a pair walled in has no safe route
+        let shut = [Pair {
+            start: [0.2, 0.3],
+            goal: [0.5, 0.9],
+        }];
+        assert!(oracle_lengths(&ideal, &a, &shut, 0.0275)[0].is_some());
+        let blocked = Arena::from_toml(
+            Path::new("t.toml"),
+            "name='t'\nsize=[1.0,1.0]\n[[obstacles]]\nrect=[0.45,0.0,0.55,1.0]\n",
+        )
+        .unwrap();
+        let ideal = blocked.ideal_map(blocked.grid_spec(0.01, 1));
+        assert!(oracle_lengths(&ideal, &blocked, &pairs, 0.0275)[0].is_none());
+    }
+}
