@@ -308,6 +308,49 @@ fn map_writes_every_file_round_trips_and_is_reproducible() {
         ],
         tmp.path(),
     );
+    // The costmap planner: waypoints in metres from the exact start to the goal.
+    let plan = |extra: &[&str]| -> Vec<String> {
+        let mut v: Vec<String> = ["plan", "--map", "a/map.yaml", "--start", "0.1,0.1", "--goal", "0.9,0.7"]
+            .map(String::from)
+            .to_vec();
+        v.extend(extra.iter().map(|s| s.to_string()));
+        v
+    };
+    let args = plan(&["--planner", "costmap", "--arena", "khepera-maze"]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let route: serde_json::Value = serde_json::from_str(&ok(&args, tmp.path())).unwrap();
+    assert_eq!(route["planner"], "costmap");
+    if route["found"].as_bool().unwrap() {
+        let w = route["waypoints"].as_array().unwrap();
+        assert_eq!(w[0], serde_json::json!([0.1, 0.1]));
+        assert_eq!(w[w.len() - 1], serde_json::json!([0.9, 0.7]));
+        assert!(w.iter().all(|p| (0.0..=1.0).contains(&p[0].as_f64().unwrap())
+            && (0.0..=0.8).contains(&p[1].as_f64().unwrap())));
+    } else {
+        assert!(route["waypoints"].is_null());
+    }
+    for (extra, needle) in [
+        (&["--planner", "costmap", "--robot-radius", "0"][..], "--robot-radius"),
+        (&["--planner", "costmap", "--robot-radius", "NaN"][..], "--robot-radius"),
+        (&["--planner", "costmap", "--robot-radius", "-0.01"][..], "--robot-radius"),
+        (&["--robot-radius", "0.03"][..], "--planner costmap"),
+    ] {
+        let args = plan(extra);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let e = fails(&args, tmp.path());
+        assert!(e.contains(needle), "{extra:?}: {e}");
+    }
+    // An unknown planner is clap's usage error, naming the flag.
+    let args = plan(&["--planner", "astar"]);
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = irmodel(&args, tmp.path());
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--planner"));
+    // A start inside a true obstacle (the first wall) is refused by name.
+    let e = fails(
+        &["plan", "--map", "a/map.yaml", "--start", "0.25,0.2", "--goal", "0.9,0.7", "--arena", "khepera-maze"],
+        tmp.path(),
+    );
+    assert!(e.contains("--start") && e.contains("obstacle"), "{e}");
 }
 
 #[test]

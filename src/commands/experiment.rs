@@ -1,4 +1,4 @@
-//! `irmodel experiment table1|table2|frontier|regimes|persistence|merge`: runs an
+//! `irmodel experiment table1|table2|frontier|regimes|persistence|navigation|merge`: runs an
 //! experiment into `--out` (staged, swapped in as a whole) and prints its
 //! summary. What each experiment runs and writes is the library's
 //! ([`crate::experiment`]); this file parses, calls and prints.
@@ -24,6 +24,8 @@ pub enum ExperimentCommand {
     Regimes(SweepArgs),
     /// Wall recall, free accuracy and fitness against iterations (250 … 16 000), each rule under the paper's and the model's prior.
     Persistence(SweepArgs),
+    /// Routes that arrive: both exploration policies, both planners, both priors; every route judged in the true arena and driven closed-loop.
+    Navigation(SweepArgs),
     /// Merge the shards (`--shard I/N` runs) in an output folder into its tables.
     Merge(MergeArgs),
 }
@@ -79,6 +81,7 @@ pub fn run(cmd: &ExperimentCommand) -> Result<()> {
         ExperimentCommand::Frontier(a) => sweep("frontier", a),
         ExperimentCommand::Regimes(a) => sweep("regimes", a),
         ExperimentCommand::Persistence(a) => sweep("persistence", a),
+        ExperimentCommand::Navigation(a) => sweep("navigation", a),
         ExperimentCommand::Merge(a) => run_merge(a),
     }
 }

@@ -1,5 +1,7 @@
-//! `irmodel plan`: an A* route (eqs. 26–32) on a map, with its length and
-//! safety α_d (eq. 36), printed as one JSON object.
+//! `irmodel plan`: a route on a map, by the paper's A* (eqs. 26–32) or on
+//! the nav2-style costmap ([`crate::planning::costmap`]), with its length,
+//! safety α_d (eq. 36) and waypoints, printed as one JSON object. An
+//! unreachable goal is a result (`found: false`), not an error.
 
 use crate::world::arena::Arena;
 use crate::world::ideal::{classify, CellClass};
@@ -9,7 +11,10 @@ use crate::world::grid::Grid;
 use crate::world::ros_map::{load_map, LoadedMap};
 use crate::evaluation::metrics::perimeter_distances;
 use crate::evaluation::metrics::{safety, SAFETY_GAMMA};
+use crate::evaluation::routes::route_points;
 use crate::planning::astar::{astar, route_length_m, Connectivity};
+use crate::planning::costmap::{Costmap, CostmapConfig};
+use crate::planning::routes::{Pair, PlannerKind};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -27,19 +32,29 @@ pub struct PlanArgs {
     /// 4 or 8 neighbours.
     #[arg(long, default_value = "8")]
     pub connectivity: Connectivity,
-    /// Arena whose true perimeter the safety α_d is measured to (default: the map's own occupied cells).
+    /// Arena whose true perimeter the safety α_d is measured to (default: the map's own occupied cells); start and goal must lie in its free space.
     #[arg(long)]
     pub arena: Option<String>,
+    /// `paper`: A* on eq. 27's cost Σ μ (the robot a point, unknown cells as
+    /// the map holds them); `costmap`: nav2's conventions (lethal above
+    /// occupied_thresh, the body inflated, unknown cells lethal).
+    #[arg(long, default_value = "paper")]
+    pub planner: PlannerKind,
+    /// The robot's radius for the costmap (m; default the Khepera's 0.0275).
+    #[arg(long, allow_hyphen_values = true)]
+    pub robot_radius: Option<f64>,
+    /// Costmap: never-observed cells are passable at a cost instead of lethal.
+    #[arg(long)]
+    pub allow_unknown: bool,
 }
 
 /// The ideal map to measure safety against: the arena's (the map, read
 /// from `path`, must cover the arena: [`crate::evaluation::coverage::check_covers`]),
 /// or, without an arena, the map's own cells above its occupied threshold.
-fn reference_ideal(map: &LoadedMap, path: &Path, arena: Option<&str>) -> Result<Grid<CellClass>> {
+fn reference_ideal(map: &LoadedMap, path: &Path, arena: Option<&Arena>) -> Result<Grid<CellClass>> {
     match arena {
-        Some(a) => {
-            let arena = Arena::load(a)?;
-            crate::evaluation::coverage::check_covers(&map.grid.spec, &arena)
+        Some(arena) => {
+            crate::evaluation::coverage::check_covers(&map.grid.spec, arena)
                 .map_err(|e| Error::format(path, e.to_string()))?;
             Ok(arena.ideal_map(map.grid.spec))
         }
@@ -55,15 +70,47 @@ fn reference_ideal(map: &LoadedMap, path: &Path, arena: Option<&str>) -> Result<
     }
 }
 
+/// The costmap settings of the flags (checked; errors name the flag).
+fn costmap_config(a: &PlanArgs, map: &LoadedMap) -> Result<CostmapConfig> {
+    let mut cfg = CostmapConfig {
+        occupied_thresh: map.occupied_thresh,
+        free_thresh: map.free_thresh,
+        allow_unknown: a.allow_unknown,
+        ..CostmapConfig::default()
+    };
+    if let Some(r) = a.robot_radius {
+        if !(r.is_finite() && r > 0.0) {
+            return Err(Error::invalid(format!(
+                "--robot-radius must be a positive number of metres, got {r}"
+            )));
+        }
+        cfg.robot_radius_m = r;
+        // The inflation reaches at least past the inscribed radius.
+        cfg.inflation_radius_m = cfg.inflation_radius_m.max(cfg.inscribed_m());
+    }
+    cfg.validate().map_err(|e| Error::invalid(format!("--robot-radius: {e}")))?;
+    Ok(cfg)
+}
+
 pub fn run(a: &PlanArgs) -> Result<()> {
+    if a.planner == PlannerKind::Paper && (a.robot_radius.is_some() || a.allow_unknown) {
+        return Err(Error::invalid(
+            "--robot-radius and --allow-unknown are costmap settings: add --planner costmap",
+        ));
+    }
     let map = load_map(&a.map)?;
-    let ideal = reference_ideal(&map, &a.map, a.arena.as_deref())?;
+    let costmap = match a.planner {
+        PlannerKind::Costmap => Some(costmap_config(a, &map)?),
+        PlannerKind::Paper => None,
+    };
+    let arena = a.arena.as_deref().map(Arena::load).transpose()?;
+    let ideal = reference_ideal(&map, &a.map, arena.as_ref())?;
     let spec = map.grid.spec;
-    let locate = |label: &str, s: &str| -> Result<(usize, usize)> {
-        let p = Vec2::parse(s)?;
-        spec.cell_of(p).ok_or_else(|| {
+    let locate = |flag: &str, s: &str| -> Result<(Vec2, (usize, usize))> {
+        let p = Vec2::parse(s).map_err(|e| Error::invalid(format!("--{flag}: {e}")))?;
+        let cell = spec.cell_of(p).ok_or_else(|| {
             Error::invalid(format!(
-                "{label} ({}, {}) is off the map, which covers [{}, {}] x [{}, {}]",
+                "--{flag} ({}, {}) is off the map, which covers [{}, {}] x [{}, {}]",
                 p.x,
                 p.y,
                 spec.origin.x,
@@ -71,25 +118,63 @@ pub fn run(a: &PlanArgs) -> Result<()> {
                 spec.origin.y,
                 spec.origin.y + spec.height as f64 * spec.resolution
             ))
-        })
+        })?;
+        if let Some(arena) = &arena {
+            if arena.is_occupied(p) {
+                return Err(Error::invalid(format!(
+                    "--{flag} ({}, {}) lies inside an obstacle (or outside the walls) of arena `{}`",
+                    p.x, p.y, arena.name
+                )));
+            }
+        }
+        let v = *map.grid.get(cell.0, cell.1);
+        if !map.unknown[spec.index(cell.0, cell.1)] && v > map.occupied_thresh {
+            return Err(Error::invalid(format!(
+                "--{flag} ({}, {}) lies in an occupied cell of the map (P = {v:.3} > occupied_thresh {})",
+                p.x, p.y, map.occupied_thresh
+            )));
+        }
+        Ok((p, cell))
     };
-    let (start, goal) = (locate("start", &a.start)?, locate("goal", &a.goal)?);
-    let route = astar(&map.grid, start, goal, a.connectivity)?;
-    let dist = perimeter_distances(&ideal);
-    let alpha = safety(&route.cells, &dist, SAFETY_GAMMA);
-    let cells: Vec<[usize; 2]> = route
-        .cells
-        .iter()
-        .map(|&(c, r)| [c, spec.image_row(r)])
-        .collect();
-    let out = serde_json::json!({
-        "cost": route.cost,
-        "length_m": route_length_m(&route.cells, spec.resolution),
-        "alpha_d": alpha,
-        "alpha_d_unit": "grid cells",
+    let (start_p, start) = locate("start", &a.start)?;
+    let (goal_p, goal) = locate("goal", &a.goal)?;
+    let (cells, cost) = match &costmap {
+        None => {
+            let route = astar(&map.grid, start, goal, a.connectivity)?;
+            (Some(route.cells), Some(route.cost))
+        }
+        Some(cfg) => (Costmap::new(&map.grid, &map.unknown, cfg).plan(start, goal)?, None),
+    };
+    let mut out = serde_json::json!({
+        "planner": a.planner.name(),
+        "found": cells.is_some(),
         "connectivity": a.connectivity.to_string(),
-        "cells": cells,
+        "alpha_d_unit": "grid cells",
     });
+    if let Some(cfg) = &costmap {
+        out["robot_radius_m"] = cfg.robot_radius_m.into();
+        out["allow_unknown"] = cfg.allow_unknown.into();
+    }
+    if let Some(cells) = cells {
+        let dist = perimeter_distances(&ideal);
+        let pair = Pair {
+            start: [start_p.x, start_p.y],
+            goal: [goal_p.x, goal_p.y],
+        };
+        let waypoints: Vec<[f64; 2]> = route_points(&spec, &cells, &pair)
+            .iter()
+            .map(|p| [p.x, p.y])
+            .collect();
+        out["cost"] = cost.into();
+        out["length_m"] = route_length_m(&cells, spec.resolution).into();
+        out["alpha_d"] = safety(&cells, &dist, SAFETY_GAMMA).into();
+        out["cells"] = cells
+            .iter()
+            .map(|&(c, r)| [c, spec.image_row(r)])
+            .collect::<Vec<_>>()
+            .into();
+        out["waypoints"] = waypoints.into();
+    }
     println!("{out}");
     Ok(())
 }

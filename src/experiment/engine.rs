@@ -17,9 +17,9 @@
 //!   equal the unsharded run row for row.
 
 use super::pairs::PairsConfig;
-use super::row::{Metric, Metrics, Regime, ResultRow, UnitRow};
+use super::row::{CoverageCurve, Metric, Metrics, Regime, ResultRow, UnitRow};
 use super::shard::Shard;
-use crate::evaluation::diagnostics::diagnose;
+use crate::evaluation::diagnostics::{diagnose, CoverageTrack};
 use crate::evaluation::drive::{drive_route, DriveConfig, DriveEnd};
 use crate::evaluation::metrics::{perimeter_distances, route_totals, score_map};
 use crate::evaluation::routes::{geometry, oracle_lengths, route_points, ROBOT_RADIUS_M};
@@ -181,12 +181,14 @@ pub struct KeptMap {
     pub path: Vec<Pose>,
 }
 
-/// The sweep's output: rows in unit order, the kept maps, and the base
-/// rate of the model that ran (the `model` prior's π).
+/// The sweep's output: rows in unit order, the kept maps, the units'
+/// coverage curves (when sampled), and the base rate of the model that
+/// ran (the `model` prior's π).
 #[derive(Clone, Debug, Default)]
 pub struct SweepOutput {
     pub rows: Vec<UnitRow>,
     pub maps: Vec<KeptMap>,
+    pub coverage: Vec<CoverageCurve>,
     pub base_rate: Option<f64>,
 }
 
@@ -219,6 +221,8 @@ pub struct Settings {
     /// The iterations axis lists checkpoints of one run per unit (rows at
     /// each) instead of runs of their own.
     pub checkpoints: bool,
+    /// Sample every unit's coverage every this many iterations (0: never).
+    pub coverage_every: usize,
 }
 
 /// A checked sweep, ready to run: its arena loaded once, its grid, the
@@ -247,7 +251,9 @@ impl Plan {
     pub fn new(settings: Settings) -> Result<Plan> {
         super::check_unique("rules", &settings.rules, Rule::name)?;
         super::check_unique("priors", &settings.priors, PriorChoice::label)?;
-        super::check_unique("planners", &settings.planners, |p| p.name().to_string())?;
+        if settings.routes {
+            super::check_unique("planners", &settings.planners, |p| p.name().to_string())?;
+        }
         super::check_own_priors(&settings.rules, &settings.priors)?;
         settings.axes.validate()?;
         super::check_mu_floor(settings.mu_floor)?;
@@ -325,7 +331,8 @@ impl Plan {
     pub fn rows_per_unit(&self) -> usize {
         let s = &self.settings;
         let checkpoints = if s.checkpoints { s.axes.iterations.len() } else { 1 };
-        s.priors.len() * s.rules.len() * self.planners().len() * checkpoints
+        let planners = if s.routes { self.planners().len() } else { 1 };
+        s.priors.len() * s.rules.len() * planners * checkpoints
     }
 
     /// Every (rule, prior) a unit fuses, prior-major, with the prior's
@@ -425,6 +432,7 @@ pub fn run<M: InverseModel + Sync>(
     for p in parts {
         out.rows.extend(p.rows);
         out.maps.extend(p.maps);
+        out.coverage.extend(p.coverage);
     }
     Ok(out)
 }
@@ -461,8 +469,10 @@ fn run_unit<M: InverseModel>(
             iterations: it,
             ..unit.regime
         };
-        checkpoint_rows(plan, schemes, unit, regime, fusion, keep && !s.checkpoints, out)
+        checkpoint_rows(plan, schemes, unit, regime, fusion, keep, out)
     };
+    let track = (s.coverage_every > 0).then(|| CoverageTrack::new(&plan.ideal));
+    let mut coverage = Vec::new();
     let run = survey_online(
         &plan.arena,
         model,
@@ -471,6 +481,9 @@ fn run_unit<M: InverseModel>(
         keep && unit.index == 0,
         |it, fusion| {
             progress.advance(1);
+            if let Some(t) = track.as_ref().filter(|_| it % s.coverage_every == 0) {
+                coverage.push((it, t.share(fusion.counters())));
+            }
             if failed.is_none() && checkpoints.contains(&it) {
                 if let Err(e) = at(it, fusion, &mut out) {
                     failed = Some(e);
@@ -487,6 +500,18 @@ fn run_unit<M: InverseModel>(
     }
     for m in &mut out.maps {
         m.path = run.true_path.clone();
+    }
+    if let Some(t) = &track {
+        // A run that frontier exploration ended early closes its curve there.
+        if coverage.last().is_none_or(|&(it, _)| it < run.iterations) {
+            coverage.push((run.iterations, t.share(run.fusion.counters())));
+        }
+        out.coverage.push(CoverageCurve {
+            unit: unit.index,
+            regime: unit.regime,
+            seed: unit.seed,
+            points: coverage,
+        });
     }
     Ok(out)
 }
@@ -741,6 +766,7 @@ mod tests {
             keep: Keep::None,
             routes: true,
             checkpoints: false,
+            coverage_every: 0,
         })
         .unwrap()
     }

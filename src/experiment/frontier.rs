@@ -123,6 +123,7 @@ impl FrontierConfig {
             drive: self.drive,
             routes: true,
             checkpoints: false,
+            coverage_every: 0,
             keep: Keep::None,
         })
     }

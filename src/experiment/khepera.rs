@@ -13,9 +13,10 @@
 
 use super::engine::{run, Keep, KeptMap, Plan, Settings, SweepOutput};
 use super::frontier::{self, FrontierConfig};
+use super::navigation::{self, NavigationConfig};
 use super::persistence::{self, PersistenceConfig};
 use super::regimes::{self, RegimesConfig};
-use super::row::{check_finite, read_unit_rows, unit_csv, UnitRow};
+use super::row::{check_finite, coverage_csv, read_coverage, read_unit_rows, unit_csv, CoverageCurve, UnitRow};
 use super::shard::{find_shards, merge_rows, Shard, ShardInfo, INFO_FILE, ROWS_FILE};
 use super::table2::{self, Table2Config};
 use crate::mapping::InverseModel;
@@ -35,6 +36,7 @@ pub enum Experiment {
     Frontier(FrontierConfig),
     Regimes(RegimesConfig),
     Persistence(PersistenceConfig),
+    Navigation(NavigationConfig),
 }
 
 /// Config keys every Khepera experiment refuses, with the reason.
@@ -63,6 +65,16 @@ const REFUSED_BY_REGIMES: [(&str, &str); 6] = [
         "map.explore",
         "is set per regime by the top-level `explore` axis",
     ),
+];
+
+/// Config keys navigation refuses besides: its checkpoints and policies set them.
+const REFUSED_BY_NAVIGATION: [(&str, &str); 3] = [
+    REFUSED[0],
+    (
+        "map.iterations",
+        "is set by the top-level `iterations` (the checkpoints of each run)",
+    ),
+    ("map.explore", "is set per run by the top-level `explore` list"),
 ];
 
 /// Config keys persistence refuses besides: its checkpoints and poses set them.
@@ -94,9 +106,10 @@ impl Experiment {
             "frontier" => Experiment::Frontier(read(path, &REFUSED)?),
             "regimes" => Experiment::Regimes(read(path, &REFUSED_BY_REGIMES)?),
             "persistence" => Experiment::Persistence(read(path, &REFUSED_BY_PERSISTENCE)?),
+            "navigation" => Experiment::Navigation(read(path, &REFUSED_BY_NAVIGATION)?),
             _ => {
                 return Err(Error::invalid(format!(
-                    "no Khepera experiment `{name}` (table2, frontier, regimes, persistence)"
+                    "no Khepera experiment `{name}` (table2, frontier, regimes, persistence, navigation)"
                 )))
             }
         })
@@ -108,13 +121,14 @@ impl Experiment {
             Experiment::Frontier(_) => "frontier",
             Experiment::Regimes(_) => "regimes",
             Experiment::Persistence(_) => "persistence",
+            Experiment::Navigation(_) => "navigation",
         }
     }
 
     /// Seeds when none are asked for.
     pub fn default_seeds(&self) -> usize {
         match self {
-            Experiment::Frontier(_) => 10,
+            Experiment::Frontier(_) | Experiment::Navigation(_) => 10,
             _ => 5,
         }
     }
@@ -126,6 +140,7 @@ impl Experiment {
             Experiment::Frontier(c) => c.model.as_deref(),
             Experiment::Regimes(c) => c.model.as_deref(),
             Experiment::Persistence(c) => c.model.as_deref(),
+            Experiment::Navigation(c) => c.model.as_deref(),
         }
     }
 
@@ -140,6 +155,7 @@ impl Experiment {
             Experiment::Frontier(c) => c.settings(),
             Experiment::Regimes(c) => Ok(c.settings()),
             Experiment::Persistence(c) => Ok(c.settings()),
+            Experiment::Navigation(c) => Ok(c.settings()),
         }
     }
 
@@ -149,6 +165,7 @@ impl Experiment {
             Experiment::Frontier(c) => serde_json::to_value(c),
             Experiment::Regimes(c) => serde_json::to_value(c),
             Experiment::Persistence(c) => serde_json::to_value(c),
+            Experiment::Navigation(c) => serde_json::to_value(c),
         }
     }
 }
@@ -231,6 +248,10 @@ impl Study {
         let files = self.save_maps(&output.maps, dir)?;
         match shard {
             Some(shard) => {
+                if self.plan.settings().coverage_every > 0 {
+                    let file = dir.join(COVERAGE_FILE);
+                    io::write_atomic(&file, &coverage_csv(&file, &output.coverage)?)?;
+                }
                 let file = dir.join(ROWS_FILE);
                 io::write_atomic(&file, &unit_csv(&file, &output.rows)?)?;
                 let info = ShardInfo {
@@ -242,13 +263,19 @@ impl Study {
                 };
                 io::write_json(&dir.join(INFO_FILE), &info)
             }
-            None => self.write_tables(&output.rows, output.base_rate, dir),
+            None => self.write_tables(&output.rows, &output.coverage, output.base_rate, dir),
         }
     }
 
     /// `config.json` (the config and the IR profile's hash) and the tables
     /// and plots of a complete set of rows.
-    fn write_tables(&self, rows: &[UnitRow], base_rate: Option<f64>, dir: &Path) -> Result<()> {
+    fn write_tables(
+        &self,
+        rows: &[UnitRow],
+        coverage: &[CoverageCurve],
+        base_rate: Option<f64>,
+        dir: &Path,
+    ) -> Result<()> {
         io::write_json(&dir.join("config.json"), &self.config_json(base_rate)?)?;
         let seeds = &self.seeds;
         match &self.experiment {
@@ -259,6 +286,9 @@ impl Study {
             Experiment::Frontier(c) => frontier::write_tables(c, seeds, rows, base_rate, dir),
             Experiment::Regimes(c) => regimes::write_tables(c, seeds, rows, base_rate, dir),
             Experiment::Persistence(c) => persistence::write_tables(c, seeds, rows, base_rate, dir),
+            Experiment::Navigation(c) => {
+                navigation::write_tables(c, seeds, rows, coverage, base_rate, dir)
+            }
         }
     }
 
@@ -341,6 +371,9 @@ impl Study {
     }
 }
 
+/// The units' coverage curves, when the sweep samples them.
+const COVERAGE_FILE: &str = "coverage.csv";
+
 /// The part of a kept map's file stem that names its robot run: its seed,
 /// and its exploration and iterations where the sweep has several.
 fn run_stem(study: &Study, m: &KeptMap) -> String {
@@ -361,6 +394,7 @@ fn run_stem(study: &Study, m: &KeptMap) -> String {
 pub struct Merged {
     pub study: Study,
     rows: Vec<UnitRow>,
+    coverage: Vec<CoverageCurve>,
     base_rate: Option<f64>,
     pairs: Vec<u8>,
     /// (shard folder, file relative to it) for every map file.
@@ -389,6 +423,13 @@ pub fn merge(dir: &Path) -> Result<Merged> {
     let pairs = io::read_bytes(&folders[0].0.join("pairs.json"))?;
     let mut shards = Vec::with_capacity(folders.len());
     let mut files = Vec::new();
+    let units: Vec<(super::row::Regime, u64)> = study
+        .plan
+        .units(&study.seeds)
+        .iter()
+        .map(|u| (u.regime, u.seed))
+        .collect();
+    let mut coverage = Vec::new();
     for (folder, info) in &folders {
         let rows_file = folder.join(ROWS_FILE);
         let rows = read_unit_rows(&rows_file)?;
@@ -401,12 +442,17 @@ pub fn merge(dir: &Path) -> Result<Merged> {
             ));
         }
         files.extend(info.files.iter().map(|f| (folder.clone(), f.clone())));
+        if study.plan.settings().coverage_every > 0 {
+            coverage.extend(read_coverage(&folder.join(COVERAGE_FILE), &units)?);
+        }
     }
+    coverage.sort_by_key(|c| c.unit);
     let n_units = study.plan.units(&study.seeds).len();
     let rows = merge_rows(shards, n_units, study.plan.rows_per_unit())?;
     Ok(Merged {
         study,
         rows,
+        coverage,
         base_rate: info.base_rate,
         pairs,
         files,
@@ -421,6 +467,49 @@ impl Merged {
         for (folder, f) in &self.files {
             io::write_atomic(&dir.join(f), &io::read_bytes(&folder.join(f))?)?;
         }
-        self.study.write_tables(&self.rows, self.base_rate, dir)
+        self.study
+            .write_tables(&self.rows, &self.coverage, self.base_rate, dir)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn shipped(name: &str) -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("experiments/{name}.toml"))
+    }
+
+    #[test]
+    fn the_shipped_configs_are_the_defaults() {
+        for name in ["table2", "frontier", "regimes", "persistence", "navigation"] {
+            let file = Experiment::load(name, Some(&shipped(name))).unwrap();
+            assert_eq!(file, Experiment::load(name, None).unwrap(), "experiments/{name}.toml");
+        }
+    }
+
+    #[test]
+    fn navigation_refuses_empty_lists_and_unknown_names_by_key() {
+        let dir = tempfile::tempdir().unwrap();
+        for (text, key) in [
+            ("explore = []\n", "explore"),
+            ("planners = []\n", "planners"),
+            ("iterations = []\n", "iterations"),
+            ("rules = []\n", "rules"),
+            ("priors = []\n", "priors"),
+            ("explore = [\"random\"]\n", "explore"),
+            ("planners = [\"rrt\"]\n", "planners"),
+            ("[map]\niterations = 10\n", "map.iterations"),
+            ("[costmap]\nrobot_radius_m = -1.0\n", "robot_radius_m"),
+        ] {
+            let path = dir.path().join("nav.toml");
+            std::fs::write(&path, text).unwrap();
+            let e = Experiment::load("navigation", Some(&path))
+                .and_then(|x| Study::new(x, 2, "--seeds", Some(&path)))
+                .unwrap_err()
+                .to_string();
+            assert!(e.contains(key) && e.contains("nav.toml"), "{text:?}: {e}");
+            assert_eq!(e.lines().count(), 1, "{e}");
+        }
     }
 }

@@ -5,13 +5,14 @@
 //!
 //! Files in dependency order: [`pairs`] (the start/goal pairs) → [`row`]
 //! (the one metrics row) → [`report`] (markdown) → [`shard`] → [`engine`]
-//! → [`table2`], [`frontier`], [`regimes`], [`persistence`] → [`khepera`]
+//! → [`table2`], [`frontier`], [`regimes`], [`persistence`], [`navigation`] → [`khepera`]
 //! → [`table1`].
 
 pub mod engine;
 pub mod frontier;
 pub mod khepera;
 pub mod pairs;
+pub mod navigation;
 pub mod persistence;
 pub mod regimes;
 pub mod report;

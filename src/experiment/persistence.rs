@@ -86,6 +86,7 @@ impl PersistenceConfig {
             drive: DriveConfig::default(),
             routes: false,
             checkpoints: true,
+            coverage_every: 0,
         }
     }
 }

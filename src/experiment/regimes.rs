@@ -91,6 +91,7 @@ impl RegimesConfig {
             drive: self.drive,
             routes: true,
             checkpoints: false,
+            coverage_every: 0,
             keep: Keep::None,
         }
     }

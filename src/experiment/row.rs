@@ -353,6 +353,67 @@ pub struct UnitRow {
     pub row: ResultRow,
 }
 
+/// One unit's coverage curve: (iteration, share of the scored cells observed).
+#[derive(Clone, Debug, PartialEq)]
+pub struct CoverageCurve {
+    pub unit: usize,
+    pub regime: Regime,
+    pub seed: u64,
+    pub points: Vec<(usize, f64)>,
+}
+
+/// `coverage.csv` bytes: unit, explore, seed, iteration, coverage; one
+/// line per sample, the units in order.
+pub fn coverage_csv(path: &Path, curves: &[CoverageCurve]) -> Result<Vec<u8>> {
+    let rows = curves.iter().flat_map(|c| {
+        c.points.iter().map(move |&(it, share)| {
+            vec![
+                Cell::Count(c.unit as u64),
+                Cell::Text(c.regime.explore.name().into()),
+                Cell::Count(c.seed),
+                Cell::Count(it as u64),
+                Cell::Real(share),
+            ]
+        })
+    });
+    table::write_cells(path, &["unit", "explore", "seed", "iteration", "coverage"], rows)
+}
+
+/// Reads `coverage.csv` back (a shard's) for the sweep's `units`: an error
+/// names the file, the line and the column, or a unit the sweep lacks.
+pub fn read_coverage(path: &Path, units: &[(Regime, u64)]) -> Result<Vec<CoverageCurve>> {
+    let samples = table::read_records(path, |fields| {
+        let count = |k: &str| -> std::result::Result<u64, String> {
+            let s = field(fields, k)?;
+            s.parse::<u64>().map_err(|_| bad(k, s))
+        };
+        let s = field(fields, "coverage")?;
+        let share: f64 = s.parse().map_err(|_| bad("coverage", s))?;
+        if !(0.0..=1.0).contains(&share) {
+            return Err(format!("`coverage` must be in [0, 1], got {s}"));
+        }
+        let unit = usize::try_from(count("unit")?).map_err(|_| "`unit`: too large".to_string())?;
+        if unit >= units.len() {
+            return Err(format!("`unit` {unit}: the sweep has {} units", units.len()));
+        }
+        let it = usize::try_from(count("iteration")?).map_err(|_| "`iteration`: too large".to_string())?;
+        Ok((unit, it, share))
+    })?;
+    let mut out: Vec<CoverageCurve> = Vec::new();
+    for (unit, it, share) in samples {
+        match out.last_mut() {
+            Some(c) if c.unit == unit => c.points.push((it, share)),
+            _ => out.push(CoverageCurve {
+                unit,
+                regime: units[unit].0,
+                seed: units[unit].1,
+                points: vec![(it, share)],
+            }),
+        }
+    }
+    Ok(out)
+}
+
 /// A key column of a results CSV: its name and its cell of a row.
 pub type Key<R> = (&'static str, fn(&R) -> Cell);
 

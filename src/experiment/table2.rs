@@ -100,6 +100,7 @@ impl Table2Config {
             drive: self.drive,
             routes: true,
             checkpoints: false,
+            coverage_every: 0,
             keep: Keep::All,
         }
     }

@@ -1,0 +1,533 @@
+//! Navigation: do the routes planned on a fused map *arrive*? One robot
+//! run per seed and exploration policy (Braitenberg, the paper's; frontier
+//! exploration after Yamauchi 1997), every rule fused under every prior on
+//! the same readings, and at each checkpoint of the run (its iterations)
+//! every map planned on by every planner (eq. 27 and the costmap). Every
+//! route is judged in the true arena (found, swept-disc collision, length
+//! against the oracle's, true clearance) and driven closed-loop by the
+//! simulated Khepera ([`crate::evaluation::drive`]): success is arriving
+//! without a collision. One sweep ([`super::engine`]) with checkpoints and
+//! coverage curves.
+
+use super::engine::{Axes, Keep, Settings};
+use super::pairs::PairsConfig;
+use super::report::{format_ci, marked_ci, markdown_table, prior_text, PRIOR_NOTE};
+use super::row::{rows_csv, CoverageCurve, Key, Metric, UnitRow};
+use crate::evaluation::drive::DriveConfig;
+use crate::evaluation::stats::mean_ci95;
+use crate::fusion::{PriorChoice, Rule};
+use crate::mapping::config::{ExplorePolicy, MapConfig};
+use crate::planning::astar::Connectivity;
+use crate::planning::costmap::CostmapConfig;
+use crate::planning::routes::PlannerKind;
+use crate::plot::curves::{plot_curves, Axes as PlotAxes, Curve};
+use crate::support::error::Result;
+use crate::support::table::Cell;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// `experiments/navigation.toml`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct NavigationConfig {
+    pub arena: String,
+    pub model: Option<PathBuf>,
+    /// The rules compared.
+    pub rules: Vec<Rule>,
+    /// The priors every rule fuses under.
+    pub priors: Vec<PriorChoice>,
+    /// The exploration policies (one robot run per policy and seed).
+    pub explore: Vec<ExplorePolicy>,
+    /// The planners every map is planned on.
+    pub planners: Vec<PlannerKind>,
+    /// The checkpoints (iterations) of each run; the run lasts the largest.
+    pub iterations: Vec<usize>,
+    /// The paper planner's A* neighbourhood.
+    pub connectivity: Connectivity,
+    /// The costmap planner's settings.
+    pub costmap: CostmapConfig,
+    /// How every found route is driven in the true arena.
+    pub drive: DriveConfig,
+    pub pairs: PairsConfig,
+    /// Everything else of a mapping run (iterations and explore come from above).
+    pub map: MapConfig,
+}
+
+impl Default for NavigationConfig {
+    fn default() -> Self {
+        let t2 = super::table2::Table2Config::default();
+        NavigationConfig {
+            arena: t2.arena,
+            model: None,
+            rules: vec![Rule::Bayes { prior: 0.5 }, Rule::J5],
+            priors: t2.priors,
+            explore: vec![ExplorePolicy::Braitenberg, ExplorePolicy::Frontier],
+            planners: vec![PlannerKind::Paper, PlannerKind::Costmap],
+            iterations: vec![1000, 4000],
+            connectivity: t2.connectivity,
+            costmap: t2.costmap,
+            drive: t2.drive,
+            pairs: t2.pairs,
+            map: t2.map,
+        }
+    }
+}
+
+/// Coverage is sampled every this many iterations.
+const COVERAGE_EVERY: usize = 10;
+
+impl NavigationConfig {
+    /// The study as a sweep: one run per seed and policy, its maps planned
+    /// on, judged and driven at every checkpoint, every map and route kept.
+    pub fn settings(&self) -> Settings {
+        let mut iterations = self.iterations.clone();
+        iterations.sort_unstable();
+        Settings {
+            arena: self.arena.clone(),
+            map: self.map.clone(),
+            rules: self.rules.clone(),
+            priors: self.priors.clone(),
+            axes: Axes {
+                calibrate_every: vec![self.map.calibrate_every],
+                iterations,
+                slip_scale: vec![self.map.robot.slip_scale],
+                pose: vec![self.map.pose],
+                explore: self.explore.clone(),
+                base_cost: vec![0.0],
+            },
+            pairs: self.pairs.clone(),
+            connectivity: self.connectivity,
+            mu_floor: 0.0,
+            keep: Keep::All,
+            planners: self.planners.clone(),
+            costmap: self.costmap,
+            drive: self.drive,
+            routes: true,
+            checkpoints: true,
+            coverage_every: COVERAGE_EVERY,
+        }
+    }
+}
+
+/// `navigation.csv`: method, prior, explore, planner, iterations, seed,
+/// then every metric.
+const KEYS: [Key<UnitRow>; 6] = [
+    ("method", |r| Cell::Text(r.row.method.clone())),
+    ("prior", |r| Cell::Text(r.row.prior.clone())),
+    ("explore", |r| Cell::Text(r.regime.explore.name().into())),
+    ("planner", |r| Cell::Text(r.row.planner.clone())),
+    ("iterations", |r| Cell::Count(r.regime.iterations as u64)),
+    ("seed", |r| Cell::Count(r.row.seed)),
+];
+
+/// The columns of the main table, with their decimals.
+const VIEW: [(Metric, usize); 9] = [
+    (Metric::Found, 1),
+    (Metric::Collide, 1),
+    (Metric::Arrived, 1),
+    (Metric::DriveCollided, 1),
+    (Metric::TimedOut, 1),
+    (Metric::LengthRatio, 3),
+    (Metric::MinClearance, 4),
+    (Metric::WallRecall, 3),
+    (Metric::Coverage, 3),
+];
+
+/// The issue's targets for frontier exploration, the model's prior and the
+/// costmap planner, per 30 routes: found ≥ 27, collide ≤ 1, success ≥ 90 %.
+const TARGET_FOUND: f64 = 27.0 / 30.0;
+const TARGET_COLLIDE: f64 = 1.0 / 30.0;
+const TARGET_SUCCESS: f64 = 0.9;
+
+/// One group of rows: a map's method and prior, its run's policy and
+/// checkpoint, and the planner.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Group<'a> {
+    explore: ExplorePolicy,
+    iterations: usize,
+    prior: &'a str,
+    method: &'a str,
+    planner: &'a str,
+}
+
+impl Group<'_> {
+    fn holds(&self, r: &UnitRow) -> bool {
+        r.regime.explore == self.explore
+            && r.regime.iterations == self.iterations
+            && r.row.prior == self.prior
+            && r.row.method == self.method
+            && r.row.planner == self.planner
+    }
+}
+
+/// Every group of `rows`, in first-seen order.
+fn groups(rows: &[UnitRow]) -> Vec<Group<'_>> {
+    let mut out: Vec<Group> = Vec::new();
+    for r in rows {
+        let g = Group {
+            explore: r.regime.explore,
+            iterations: r.regime.iterations,
+            prior: &r.row.prior,
+            method: &r.row.method,
+            planner: &r.row.planner,
+        };
+        if !out.contains(&g) {
+            out.push(g);
+        }
+    }
+    out
+}
+
+/// `metric` of every row of `g`, by seed.
+fn by_seed(rows: &[UnitRow], g: &Group, metric: Metric) -> Vec<(u64, f64)> {
+    rows.iter()
+        .filter(|r| g.holds(r))
+        .filter_map(|r| Some((r.row.seed, r.row.metrics.get(metric)?)))
+        .collect()
+}
+
+/// The success rate of a row: routes that arrived, of the routes asked for.
+fn success(r: &UnitRow) -> Option<f64> {
+    let routes = r.row.metrics.get(Metric::Routes)?;
+    Some(r.row.metrics.get(Metric::Arrived)? / routes.max(1.0))
+}
+
+/// Per-seed differences b − a of `value` (seeds in both).
+fn paired(a: &[(u64, f64)], b: &[(u64, f64)]) -> Vec<f64> {
+    b.iter()
+        .filter_map(|(s, y)| a.iter().find(|(t, _)| t == s).map(|(_, x)| y - x))
+        .collect()
+}
+
+/// `navigation.csv`, `navigation.md`, `success.png`, `coverage.csv` and
+/// `coverage.png` in `dir`.
+pub fn write_tables(
+    config: &NavigationConfig,
+    seeds: &[u64],
+    rows: &[UnitRow],
+    coverage: &[CoverageCurve],
+    base_rate: Option<f64>,
+    dir: &Path,
+) -> Result<()> {
+    let csv = dir.join("navigation.csv");
+    crate::support::io::write_atomic(&csv, &rows_csv(&csv, rows, &KEYS, |r| &r.row.metrics)?)?;
+    let file = dir.join("coverage.csv");
+    crate::support::io::write_atomic(&file, &super::row::coverage_csv(&file, coverage)?)?;
+    plot_success(rows, seeds.len(), base_rate, &dir.join("success.png"))?;
+    plot_coverage(coverage, &config.arena, seeds.len(), &dir.join("coverage.png"))?;
+    let md = markdown(config, seeds, rows, coverage, base_rate);
+    crate::support::io::write_string(&dir.join("navigation.md"), &md)
+}
+
+/// The checkpoints of the rows, ascending.
+fn checkpoints(rows: &[UnitRow]) -> Vec<usize> {
+    let mut its: Vec<usize> = rows.iter().map(|r| r.regime.iterations).collect();
+    its.sort_unstable();
+    its.dedup();
+    its
+}
+
+/// Success rate against iterations: a panel per rule, a curve per policy,
+/// planner and prior (dashed: the paper's prior).
+fn plot_success(rows: &[UnitRow], n_seeds: usize, base_rate: Option<f64>, path: &Path) -> Result<()> {
+    let mut curves: Vec<Curve> = Vec::new();
+    let its = checkpoints(rows);
+    for g in groups(rows).into_iter().filter(|g| g.iterations == its[0]) {
+        let points = its
+            .iter()
+            .map(|&it| {
+                let at = Group { iterations: it, ..g };
+                let v: Vec<f64> = rows.iter().filter(|r| at.holds(r)).filter_map(success).collect();
+                let (mean, half) = mean_ci95(&v);
+                (it as f64, mean, if half.is_finite() { half } else { 0.0 })
+            })
+            .collect();
+        curves.push(Curve {
+            label: format!(
+                "{}, {} planner, {}",
+                g.explore.name(),
+                g.planner,
+                prior_text(g.prior, base_rate)
+            ),
+            dashed: g.prior == "paper",
+            panel: g.method.to_string(),
+            points,
+        });
+    }
+    let title = format!("Closed-loop success (arrived, no collision) against iterations ({n_seeds} seeds)");
+    let axes = PlotAxes {
+        title: &title,
+        y_desc: "success rate",
+        y: (0.0, 1.0),
+        log_x: false,
+    };
+    plot_curves(&curves, axes, path)
+}
+
+/// The units' coverage on a common grid of iterations: a run that ended
+/// early (no frontier left) holds its last value.
+fn coverage_at(c: &CoverageCurve, it: usize) -> f64 {
+    c.points
+        .iter()
+        .take_while(|p| p.0 <= it)
+        .last()
+        .map_or(0.0, |p| p.1)
+}
+
+/// The policies of the curves, in first-seen order.
+fn policies(coverage: &[CoverageCurve]) -> Vec<ExplorePolicy> {
+    let mut out = Vec::new();
+    for c in coverage {
+        if !out.contains(&c.regime.explore) {
+            out.push(c.regime.explore);
+        }
+    }
+    out
+}
+
+/// Coverage against iterations, mean ± 95 % CI over seeds, per policy.
+fn plot_coverage(coverage: &[CoverageCurve], arena: &str, n_seeds: usize, path: &Path) -> Result<()> {
+    let last = coverage
+        .iter()
+        .filter_map(|c| c.points.last().map(|p| p.0))
+        .max()
+        .unwrap_or(0)
+        .max(coverage.iter().map(|c| c.regime.iterations).max().unwrap_or(0));
+    let curves: Vec<Curve> = policies(coverage)
+        .into_iter()
+        .map(|policy| {
+            let runs: Vec<&CoverageCurve> = coverage.iter().filter(|c| c.regime.explore == policy).collect();
+            let points = (0..=last)
+                .step_by(COVERAGE_EVERY)
+                .skip(1)
+                .map(|it| {
+                    let v: Vec<f64> = runs.iter().map(|c| coverage_at(c, it)).collect();
+                    let (mean, half) = mean_ci95(&v);
+                    (it as f64, mean, if half.is_finite() { half } else { 0.0 })
+                })
+                .collect();
+            Curve {
+                label: policy.name().to_string(),
+                dashed: false,
+                panel: arena.to_string(),
+                points,
+            }
+        })
+        .collect();
+    let title = format!("Coverage of the free and perimeter cells ({n_seeds} seeds, mean ± 95 % CI)");
+    let axes = PlotAxes {
+        title: &title,
+        y_desc: "coverage",
+        y: (0.0, 1.0),
+        log_x: false,
+    };
+    plot_curves(&curves, axes, path)
+}
+
+/// The first sampled iteration at which `c` reaches `share` (None: never).
+fn reaches(c: &CoverageCurve, share: f64) -> Option<usize> {
+    c.points.iter().find(|p| p.1 >= share).map(|p| p.0)
+}
+
+/// The coverage section: per policy, the iterations to 90 % and 95 %, and
+/// the issue's comparison (frontier to 95 % against Braitenberg to 90 %).
+fn coverage_section(coverage: &[CoverageCurve]) -> String {
+    let mut body = Vec::new();
+    for policy in policies(coverage) {
+        let runs: Vec<&CoverageCurve> = coverage.iter().filter(|c| c.regime.explore == policy).collect();
+        let mut line = vec![policy.name().to_string()];
+        for share in [0.9, 0.95] {
+            let its: Vec<f64> = runs.iter().filter_map(|c| reaches(c, share)).map(|i| i as f64).collect();
+            line.push(format!("{} of {}", its.len(), runs.len()));
+            line.push(format_ci(&its, 0));
+        }
+        let fin: Vec<f64> = runs.iter().filter_map(|c| c.points.last().map(|p| p.1)).collect();
+        line.push(format_ci(&fin, 3));
+        body.push(line);
+    }
+    let headers = [
+        "policy",
+        "seeds reaching 90 %",
+        "iterations to 90 % (those seeds)",
+        "seeds reaching 95 %",
+        "iterations to 95 % (those seeds)",
+        "final coverage",
+    ];
+    let mut s = markdown_table(&headers, &body);
+    // Paired by seed: frontier's iterations to 95 % against Braitenberg's to
+    // 90 %; a run that never reaches its threshold counts as not faster.
+    let find = |policy: ExplorePolicy, seed: u64| {
+        coverage
+            .iter()
+            .find(|c| c.regime.explore == policy && c.seed == seed)
+    };
+    let seeds: Vec<u64> = coverage.iter().map(|c| c.seed).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    let mut faster = 0;
+    let mut compared = 0;
+    for &seed in &seeds {
+        let (Some(f), Some(b)) = (
+            find(ExplorePolicy::Frontier, seed),
+            find(ExplorePolicy::Braitenberg, seed),
+        ) else {
+            continue;
+        };
+        compared += 1;
+        match (reaches(f, 0.95), reaches(b, 0.9)) {
+            (Some(x), Some(y)) if x < y => faster += 1,
+            (Some(_), None) => faster += 1,
+            _ => {}
+        }
+    }
+    if compared > 0 {
+        s.push_str(&format!(
+            "\nFrontier reaches 95 % in fewer iterations than Braitenberg needs for 90 % on {faster} of {compared} seeds \
+             (a Braitenberg run that never reaches 90 % within its budget counts as slower).\n"
+        ));
+    }
+    s
+}
+
+/// `navigation.md`.
+fn markdown(
+    config: &NavigationConfig,
+    seeds: &[u64],
+    rows: &[UnitRow],
+    coverage: &[CoverageCurve],
+    base_rate: Option<f64>,
+) -> String {
+    let d = &config.drive;
+    let mut s = format!(
+        "# Navigation: do the routes arrive?\n\n\
+         Arena `{}`; one robot run per seed and exploration policy, maps fused by every rule under every \
+         prior on the same readings and planned on at iterations {:?}; {} start/goal pairs; seeds {:?}. \
+         Every route is judged in the true arena: **found**; **collide** (the robot's disc, radius {} m, \
+         swept along the route's polyline overlaps a true obstacle, exact geometry); **length ratio** \
+         (against the oracle's shortest safe route); **min clearance** (m, between the swept disc and a \
+         true surface). Every found route is then **driven** closed-loop by the simulated Khepera (its \
+         follower, odometry and sensor noise, re-calibrated as in the mapping run, no re-planning): \
+         **arrived** = its true centre within {} m of the goal without touching an obstacle, before \
+         {}× the route length at the follower's speed + {} s. Success rate = arrived / routes. \
+         Mean ± 95 % CI over seeds (Student's t). {PRIOR_NOTE}\n",
+        config.arena,
+        checkpoints(rows),
+        config.pairs.count,
+        seeds,
+        crate::evaluation::routes::ROBOT_RADIUS_M,
+        d.tolerance_m,
+        d.time_factor,
+        d.slack_s,
+    );
+    let mut headers = vec!["policy", "iterations", "prior", "method", "planner"];
+    headers.extend(VIEW.iter().map(|(m, _)| m.column().header));
+    headers.push("success rate");
+    let mut body = Vec::new();
+    for g in groups(rows) {
+        let mut line = vec![
+            g.explore.name().to_string(),
+            g.iterations.to_string(),
+            prior_text(g.prior, base_rate),
+            g.method.to_string(),
+            g.planner.to_string(),
+        ];
+        for &(metric, digits) in &VIEW {
+            let v: Vec<f64> = by_seed(rows, &g, metric).into_iter().map(|p| p.1).collect();
+            line.push(format_ci(&v, digits));
+        }
+        let v: Vec<f64> = rows.iter().filter(|r| g.holds(r)).filter_map(success).collect();
+        line.push(format_ci(&v, 3));
+        body.push(line);
+    }
+    s.push_str(&format!("\n## Every map and planner\n\n{}", markdown_table(&headers, &body)));
+    s.push_str(&paired_section(rows));
+    s.push_str(&targets_section(rows, config));
+    s.push_str("\n## Coverage (sampled every 10 iterations)\n\n");
+    s.push_str(&coverage_section(coverage));
+    s
+}
+
+/// The success rate of every row of `g`, by seed.
+fn success_by_seed(rows: &[UnitRow], g: &Group) -> Vec<(u64, f64)> {
+    rows.iter()
+        .filter(|r| g.holds(r))
+        .filter_map(|r| Some((r.row.seed, success(r)?)))
+        .collect()
+}
+
+/// Paired differences of the success rate (and collisions): costmap −
+/// paper planner on the same maps, model − paper prior on the same
+/// readings, frontier − Braitenberg on the same seeds. `*`: the 95 % CI
+/// excludes 0.
+fn paired_section(rows: &[UnitRow]) -> String {
+    let gs = groups(rows);
+    let mut body = Vec::new();
+    let mut push = |what: String, a: &Group, b: &Group| {
+        let ds = paired(&success_by_seed(rows, a), &success_by_seed(rows, b));
+        let dc = paired(&by_seed(rows, a, Metric::Collide), &by_seed(rows, b, Metric::Collide));
+        if !ds.is_empty() {
+            body.push(vec![what, marked_ci(&ds, 3), marked_ci(&dc, 1)]);
+        }
+    };
+    for b in &gs {
+        let context = format!("{}, {} its", b.explore.name(), b.iterations);
+        if b.planner == PlannerKind::Costmap.name() {
+            let a = Group { planner: PlannerKind::Paper.name(), ..*b };
+            push(format!("costmap − paper planner: {context}, {} prior, {}", b.prior, b.method), &a, b);
+        }
+        if b.prior == "model" {
+            let a = Group { prior: "paper", ..*b };
+            push(format!("model − paper prior: {context}, {}, {} planner", b.method, b.planner), &a, b);
+        }
+        if b.explore == ExplorePolicy::Frontier {
+            let a = Group { explore: ExplorePolicy::Braitenberg, ..*b };
+            push(
+                format!("frontier − braitenberg: {} its, {} prior, {}, {} planner", b.iterations, b.prior, b.method, b.planner),
+                &a,
+                b,
+            );
+        }
+    }
+    format!(
+        "\n## Paired differences (per seed; `*`: the 95 % CI excludes 0)\n\n{}",
+        markdown_table(&["comparison", "Δ success rate", "Δ collide"], &body)
+    )
+}
+
+/// The issue's targets, at the last checkpoint: frontier exploration, the
+/// model's prior, the costmap planner (per rule), and the paper's pipeline
+/// (Braitenberg, the paper's prior, eq. 27) as it comes out.
+fn targets_section(rows: &[UnitRow], config: &NavigationConfig) -> String {
+    let Some(&last) = checkpoints(rows).last() else {
+        return String::new();
+    };
+    let n = config.pairs.count as f64;
+    let mut lines = String::new();
+    for g in groups(rows).into_iter().filter(|g| g.iterations == last) {
+        let ours = g.explore == ExplorePolicy::Frontier && g.prior == "model" && g.planner == PlannerKind::Costmap.name();
+        let papers = g.explore == ExplorePolicy::Braitenberg && g.prior == "paper" && g.planner == PlannerKind::Paper.name();
+        if !(ours || papers) {
+            continue;
+        }
+        let mean = |m: Metric| mean_ci95(&by_seed(rows, &g, m).into_iter().map(|p| p.1).collect::<Vec<_>>()).0;
+        let (found, collide) = (mean(Metric::Found), mean(Metric::Collide));
+        let rate = mean_ci95(&success_by_seed(rows, &g).into_iter().map(|p| p.1).collect::<Vec<_>>()).0;
+        let verdict = if ours {
+            let met = found >= TARGET_FOUND * n && collide <= TARGET_COLLIDE * n && rate >= TARGET_SUCCESS;
+            if met { "targets met" } else { "targets NOT met" }
+        } else {
+            "the paper's pipeline, no target"
+        };
+        lines.push_str(&format!(
+            "- {}, {} prior, {}, {} planner, {last} its: found {found:.1}/{n}, collide {collide:.1}/{n}, success {:.1} % — {verdict}\n",
+            g.explore.name(),
+            g.prior,
+            g.method,
+            g.planner,
+            100.0 * rate
+        ));
+    }
+    format!(
+        "\n## Targets (frontier, model prior, costmap: found ≥ {:.0}/{n}, collide ≤ {:.0}/{n}, success ≥ {:.0} %; means over seeds)\n\n{lines}",
+        TARGET_FOUND * n,
+        TARGET_COLLIDE * n,
+        100.0 * TARGET_SUCCESS
+    )
+}
