@@ -18,12 +18,12 @@
 
 use irmodel::calibration::assess::{assess, crossing, model_curve};
 use irmodel::calibration::fit::{calibrate, FitConfig};
+use irmodel::calibration::sweep::{simulate, steps, SweepRow};
+use irmodel::calibration::target::Target;
 use irmodel::robot::khepera::ir::IrSensors;
 use irmodel::robot::khepera::profile::IrProfile;
 use irmodel::robot::khepera::sim::rng_for;
 use irmodel::robot::khepera::N_SENSORS;
-use irmodel::calibration::sweep::{simulate, steps, SweepRow};
-use irmodel::calibration::target::Target;
 use rand::Rng;
 
 /// A perturbed profile drawn from `seed`: every fitted parameter of every

@@ -310,9 +310,17 @@ fn map_writes_every_file_round_trips_and_is_reproducible() {
     );
     // The costmap planner: waypoints in metres from the exact start to the goal.
     let plan = |extra: &[&str]| -> Vec<String> {
-        let mut v: Vec<String> = ["plan", "--map", "a/map.yaml", "--start", "0.1,0.1", "--goal", "0.9,0.7"]
-            .map(String::from)
-            .to_vec();
+        let mut v: Vec<String> = [
+            "plan",
+            "--map",
+            "a/map.yaml",
+            "--start",
+            "0.1,0.1",
+            "--goal",
+            "0.9,0.7",
+        ]
+        .map(String::from)
+        .to_vec();
         v.extend(extra.iter().map(|s| s.to_string()));
         v
     };
@@ -324,15 +332,26 @@ fn map_writes_every_file_round_trips_and_is_reproducible() {
         let w = route["waypoints"].as_array().unwrap();
         assert_eq!(w[0], serde_json::json!([0.1, 0.1]));
         assert_eq!(w[w.len() - 1], serde_json::json!([0.9, 0.7]));
-        assert!(w.iter().all(|p| (0.0..=1.0).contains(&p[0].as_f64().unwrap())
-            && (0.0..=0.8).contains(&p[1].as_f64().unwrap())));
+        assert!(w
+            .iter()
+            .all(|p| (0.0..=1.0).contains(&p[0].as_f64().unwrap())
+                && (0.0..=0.8).contains(&p[1].as_f64().unwrap())));
     } else {
         assert!(route["waypoints"].is_null());
     }
     for (extra, needle) in [
-        (&["--planner", "costmap", "--robot-radius", "0"][..], "--robot-radius"),
-        (&["--planner", "costmap", "--robot-radius", "NaN"][..], "--robot-radius"),
-        (&["--planner", "costmap", "--robot-radius", "-0.01"][..], "--robot-radius"),
+        (
+            &["--planner", "costmap", "--robot-radius", "0"][..],
+            "--robot-radius",
+        ),
+        (
+            &["--planner", "costmap", "--robot-radius", "NaN"][..],
+            "--robot-radius",
+        ),
+        (
+            &["--planner", "costmap", "--robot-radius", "-0.01"][..],
+            "--robot-radius",
+        ),
         (&["--robot-radius", "0.03"][..], "--planner costmap"),
     ] {
         let args = plan(extra);
@@ -347,7 +366,17 @@ fn map_writes_every_file_round_trips_and_is_reproducible() {
     assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("--planner"));
     // A start inside a true obstacle (the first wall) is refused by name.
     let e = fails(
-        &["plan", "--map", "a/map.yaml", "--start", "0.25,0.2", "--goal", "0.9,0.7", "--arena", "khepera-maze"],
+        &[
+            "plan",
+            "--map",
+            "a/map.yaml",
+            "--start",
+            "0.25,0.2",
+            "--goal",
+            "0.9,0.7",
+            "--arena",
+            "khepera-maze",
+        ],
         tmp.path(),
     );
     assert!(e.contains("--start") && e.contains("obstacle"), "{e}");
@@ -519,7 +548,8 @@ fn table2_end_to_end_on_a_tiny_configuration_is_reproducible() {
 fn a_ros_map_can_be_the_arena() {
     let tmp = tempfile::tempdir().unwrap();
     let arena = irmodel::world::arena::Arena::load("khepera-maze").unwrap();
-    let ideal = irmodel::world::ideal::ideal_probabilities(&arena.ideal_map(arena.grid_spec(0.005, 0)));
+    let ideal =
+        irmodel::world::ideal::ideal_probabilities(&arena.ideal_map(arena.grid_spec(0.005, 0)));
     irmodel::world::ros_map::save_map(&ideal, None, tmp.path(), "floor").unwrap();
     let vector = ok(
         &[
@@ -948,7 +978,10 @@ fn evaluate_scores_sweeps_and_datasets() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("map/run.json")).unwrap()).unwrap();
     assert!(run["fitness"].as_f64().unwrap() > 0.0, "{run}");
     let pi = run["model_base_rate"].as_f64().unwrap();
-    assert!(pi > 0.0 && pi < 0.5 && run["prior_evidence"] == run["model_base_rate"], "{run}");
+    assert!(
+        pi > 0.0 && pi < 0.5 && run["prior_evidence"] == run["model_base_rate"],
+        "{run}"
+    );
     assert!(dir.join("map/map.csv").is_file());
 
     // The text form names both targets; the same run twice, the same bytes.

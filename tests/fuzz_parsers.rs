@@ -7,12 +7,12 @@
 //! release for all parsers on one core), from a fixed seed, so a run is
 //! reproducible; `PROPTEST_CASES=5000` fuzzes harder.
 
-use irmodel::world::arena::Arena;
 use irmodel::data::dataset::{parse_poses, Dataset, Manifest};
 use irmodel::data::generate::DatasetConfig;
-use irmodel::world::ros_map::{decode_image, load_map, parse_map_yaml};
-use irmodel::robot::khepera::ir::IrSensors;
 use irmodel::model::{self, InverseSensorModel, TrainConfig};
+use irmodel::robot::khepera::ir::IrSensors;
+use irmodel::world::arena::Arena;
+use irmodel::world::ros_map::{decode_image, load_map, parse_map_yaml};
 use proptest::prelude::*;
 use proptest::test_runner::{Config, RngSeed, TestRunner};
 use std::path::{Path, PathBuf};

@@ -66,7 +66,12 @@ fn module_of(file: &Path) -> Vec<String> {
     let rel = file.strip_prefix(SRC).unwrap();
     let mut parts: Vec<String> = rel
         .components()
-        .map(|c| c.as_os_str().to_string_lossy().trim_end_matches(".rs").to_string())
+        .map(|c| {
+            c.as_os_str()
+                .to_string_lossy()
+                .trim_end_matches(".rs")
+                .to_string()
+        })
         .collect();
     if parts.last().is_some_and(|p| p == "mod") {
         parts.pop();
@@ -397,7 +402,10 @@ fn the_path_scanner_finds_grouped_and_plain_paths() {
     .map(|v| v.into_iter().map(String::from).collect())
     .collect();
     assert_eq!(found, want);
-    assert_eq!(flag_in_strings("let m = \"choose another --out\";"), Some("--out".into()));
+    assert_eq!(
+        flag_in_strings("let m = \"choose another --out\";"),
+        Some("--out".into())
+    );
     assert_eq!(flag_in_strings("let m = \"a -- b\"; // --out"), None);
     let sup: BTreeSet<Vec<String>> = paths_in(code, "super::").into_iter().collect();
     assert!(sup.contains(&vec!["a".to_string(), "B".to_string()]));

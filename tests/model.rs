@@ -2,12 +2,12 @@
 //! saving and loading round-trip, bad model folders give clear errors,
 //! and training is deterministic. Run in release mode.
 
-use irmodel::world::arena::Arena;
 use irmodel::data::dataset::Dataset;
 use irmodel::data::generate::DatasetConfig;
-use irmodel::robot::khepera::ir::IrSensors;
 use irmodel::model::{self, InputScaling, InverseSensorModel, TrainConfig};
+use irmodel::robot::khepera::ir::IrSensors;
 use irmodel::support::progress::Silent;
+use irmodel::world::arena::Arena;
 use std::path::Path;
 use std::sync::OnceLock;
 

@@ -1,21 +1,21 @@
 //! The sonar robot, its sensor model (eqs. 20–25, 33) and the Table 1
 //! experiment, checked on hand-computed cases.
 
-use irmodel::world::arena::Arena;
 use irmodel::experiment::row::{result_csv, Metric};
 use irmodel::experiment::table1::{run_table1, Method, Table1Config};
 use irmodel::fusion::dempster::DempsterGrid;
 use irmodel::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
 use irmodel::fusion::{EvidenceGrid, Rule};
-use irmodel::world::geometry::Vec2;
-use irmodel::world::grid::GridSpec;
 use irmodel::robot::khepera::sim::rng_for;
 use irmodel::robot::khepera::Pose;
-use irmodel::support::progress::Silent;
 use irmodel::robot::sonar::model::{
     directivity, f_e, f_o, m1, m2, probability, CellEvidence, ModelConfig, Reading, SensorModel,
 };
 use irmodel::robot::sonar::{SonarConfig, SonarRing};
+use irmodel::support::progress::Silent;
+use irmodel::world::arena::Arena;
+use irmodel::world::geometry::Vec2;
+use irmodel::world::grid::GridSpec;
 use std::path::Path;
 
 const EPS: f64 = 1e-12;
@@ -394,7 +394,10 @@ fn tiny_experiment_end_to_end_is_reproducible() {
     // the model's, which for the sonar is 1/2 too: the same maps.
     assert_eq!(rows.len(), 7 + 4);
     for (a, b) in rows[3..7].iter().zip(&rows[7..]) {
-        assert_eq!((a.method.as_str(), a.prior.as_str()), (b.method.as_str(), "paper"));
+        assert_eq!(
+            (a.method.as_str(), a.prior.as_str()),
+            (b.method.as_str(), "paper")
+        );
         assert_eq!(b.prior, "model");
         assert_eq!(format!("{:?}", a.metrics), format!("{:?}", b.metrics));
     }

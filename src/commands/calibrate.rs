@@ -5,8 +5,8 @@
 use super::wrote;
 use crate::calibration::fit::{calibrate, FitConfig};
 use crate::calibration::report::describe;
-use crate::support::error::Result;
 use crate::robot::khepera::profile::IrProfile;
+use crate::support::error::Result;
 use clap::Args;
 use std::path::PathBuf;
 

@@ -5,9 +5,9 @@
 
 use crate::data::dataset::Dataset;
 use crate::data::generate::DatasetConfig;
-use crate::support::error::Result;
 use crate::robot::khepera::ir::IrSensors;
 use crate::robot::khepera::profile::IrProfile;
+use crate::support::error::Result;
 use crate::support::staged::StagedDir;
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};

@@ -6,13 +6,13 @@
 //! one is given or found, as text or JSON, optionally drawn to a PNG.
 
 use super::{model_dir, model_or_default, train::DEFAULT_REFERENCE_DIR, wrote};
-use crate::world::arena::Arena;
+use crate::calibration::sweep::SweepRow;
 use crate::data::dataset::Dataset;
-use crate::support::error::Result;
 use crate::model::evaluate::{side_by_side, side_by_side_overall};
 use crate::model::samples::{evaluate_dataset, evaluate_sweeps, Subset};
 use crate::model::{Evaluator, InverseSensorModel, Report};
-use crate::calibration::sweep::SweepRow;
+use crate::support::error::Result;
+use crate::world::arena::Arena;
 use clap::Args;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};

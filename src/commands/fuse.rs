@@ -1,8 +1,8 @@
 //! `irmodel fuse`: fuses a few probabilities by a rule (eq. 11/15) and
 //! prints the result, or a JSON report.
 
-use crate::support::error::Result;
 use crate::fusion::{FusionError, Rule};
+use crate::support::error::Result;
 use clap::Args;
 use serde::Serialize;
 

@@ -3,9 +3,9 @@
 //! in the robot frame, x forward, y left), optionally drawn to a PNG.
 
 use super::wrote;
-use crate::support::error::{Error, Result};
 use crate::model::inference::{local_maps_csv, parse_reading, read_readings};
 use crate::model::InverseSensorModel;
+use crate::support::error::{Error, Result};
 use clap::Args;
 use std::path::PathBuf;
 

@@ -5,18 +5,18 @@
 //! `trajectory.csv`, `run.json` and `timing.json`.
 
 use super::{model_dir, model_or_default};
-use crate::world::arena::Arena;
 use crate::fusion::PriorChoice;
-use crate::support::error::{Error, Result};
 use crate::fusion::Rule;
-use crate::world::geometry::Vec2;
-use crate::robot::khepera::Pose;
 use crate::mapping::config::{ExplorePolicy, MapConfig, PoseSource};
 use crate::plot::curves::{Axes as PlotAxes, Curve};
 use crate::plot::map::Overlay;
-use crate::support::table::Cell;
+use crate::robot::khepera::Pose;
+use crate::support::error::{Error, Result};
 use crate::support::progress::Progress;
 use crate::support::staged::StagedDir;
+use crate::support::table::Cell;
+use crate::world::arena::Arena;
+use crate::world::geometry::Vec2;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -177,7 +177,10 @@ pub fn run(a: &MapArgs) -> Result<()> {
         },
     )?;
     // Frontier exploration may end early: its last iteration closes the curve.
-    if coverage.last().is_none_or(|&(it, _)| it < survey.iterations) {
+    if coverage
+        .last()
+        .is_none_or(|&(it, _)| it < survey.iterations)
+    {
         coverage.push((survey.iterations, track.share(survey.fusion.counters())));
     }
     let map = survey.map(0);
@@ -204,7 +207,10 @@ pub fn run(a: &MapArgs) -> Result<()> {
         label: config.explore.name().to_string(),
         dashed: false,
         panel: arena.name.clone(),
-        points: coverage.iter().map(|&(it, c)| (it as f64, c, 0.0)).collect(),
+        points: coverage
+            .iter()
+            .map(|&(it, c)| (it as f64, c, 0.0))
+            .collect(),
     };
     let axes = PlotAxes {
         title: "Coverage of the free and perimeter cells",

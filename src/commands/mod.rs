@@ -24,8 +24,8 @@ pub mod train;
 
 use crate::data::dataset::Dataset;
 use crate::data::generate::DatasetConfig;
-use crate::support::error::Result;
 use crate::model::InverseSensorModel;
+use crate::support::error::Result;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 

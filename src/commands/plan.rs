@@ -3,18 +3,18 @@
 //! safety α_d (eq. 36) and waypoints, printed as one JSON object. An
 //! unreachable goal is a result (`found: false`), not an error.
 
-use crate::world::arena::Arena;
-use crate::world::ideal::{classify, CellClass};
-use crate::support::error::{Error, Result};
-use crate::world::geometry::Vec2;
-use crate::world::grid::Grid;
-use crate::world::ros_map::{load_map, LoadedMap};
 use crate::evaluation::metrics::perimeter_distances;
 use crate::evaluation::metrics::{safety, SAFETY_GAMMA};
 use crate::evaluation::routes::route_points;
 use crate::planning::astar::{astar, route_length_m, Connectivity};
 use crate::planning::costmap::{Costmap, CostmapConfig};
 use crate::planning::routes::{Pair, PlannerKind};
+use crate::support::error::{Error, Result};
+use crate::world::arena::Arena;
+use crate::world::geometry::Vec2;
+use crate::world::grid::Grid;
+use crate::world::ideal::{classify, CellClass};
+use crate::world::ros_map::{load_map, LoadedMap};
 use clap::Args;
 use std::path::{Path, PathBuf};
 
@@ -88,7 +88,8 @@ fn costmap_config(a: &PlanArgs, map: &LoadedMap) -> Result<CostmapConfig> {
         // The inflation reaches at least past the inscribed radius.
         cfg.inflation_radius_m = cfg.inflation_radius_m.max(cfg.inscribed_m());
     }
-    cfg.validate().map_err(|e| Error::invalid(format!("--robot-radius: {e}")))?;
+    cfg.validate()
+        .map_err(|e| Error::invalid(format!("--robot-radius: {e}")))?;
     Ok(cfg)
 }
 
@@ -143,7 +144,10 @@ pub fn run(a: &PlanArgs) -> Result<()> {
             let route = astar(&map.grid, start, goal, a.connectivity)?;
             (Some(route.cells), Some(route.cost))
         }
-        Some(cfg) => (Costmap::new(&map.grid, &map.unknown, cfg).plan(start, goal)?, None),
+        Some(cfg) => (
+            Costmap::new(&map.grid, &map.unknown, cfg).plan(start, goal)?,
+            None,
+        ),
     };
     let mut out = serde_json::json!({
         "planner": a.planner.name(),

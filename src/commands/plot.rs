@@ -2,13 +2,13 @@
 //! training curve), each written as a PNG.
 
 use super::{model_or_default, wrote};
-use crate::world::arena::Arena;
 use crate::data::dataset::{Dataset, MANIFEST_FILE};
 use crate::data::generate::test_poses;
-use crate::support::error::Result;
 use crate::robot::khepera::ir::IrSensors;
 use crate::robot::khepera::IrReading;
+use crate::support::error::Result;
 use crate::support::rng::{rng_for, stream};
+use crate::world::arena::Arena;
 use clap::Subcommand;
 use std::path::PathBuf;
 

@@ -1,8 +1,8 @@
 //! `irmodel score`: a map's fitness (eq. 34), augmented occupancy (eq. 35)
 //! and cross-entropy against an arena, beside the uninformed map's, as JSON.
 
-use crate::world::arena::Arena;
 use crate::support::error::{Error, Result};
+use crate::world::arena::Arena;
 use crate::world::ros_map::load_map;
 use clap::Args;
 use std::path::PathBuf;

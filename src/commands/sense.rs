@@ -1,10 +1,10 @@
 //! `irmodel sense`: the 8 raw IR readings of the simulated Khepera at given poses.
 
-use crate::world::arena::Arena;
-use crate::support::error::{Error, Result};
 use crate::robot::khepera::ir::IrSensors;
 use crate::robot::khepera::{parse_pose, read_pose_file, Pose, BODY_RADIUS};
+use crate::support::error::{Error, Result};
 use crate::support::rng::{rng_for, stream};
+use crate::world::arena::Arena;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -59,7 +59,9 @@ pub fn run(a: &SenseArgs) -> Result<()> {
             "no poses: give --pose X,Y,THETA_DEG or --poses FILE.csv",
         ));
     }
-    let sensors = IrSensors::new(crate::robot::khepera::profile::IrProfile::load(&a.ir_profile)?);
+    let sensors = IrSensors::new(crate::robot::khepera::profile::IrProfile::load(
+        &a.ir_profile,
+    )?);
     let mut rng = rng_for(a.seed, stream::SENSOR_NOISE);
     let mut out = String::new();
     for (label, pose) in &all {

@@ -4,12 +4,12 @@
 
 use crate::calibration::assess::assess;
 use crate::calibration::report::describe;
-use crate::support::error::{Error, Result};
-use crate::robot::khepera::ir::IrSensors;
-use crate::robot::khepera::profile::{IrProfile, DEFAULT_NAME};
-use crate::support::rng::{rng_for, stream};
 use crate::calibration::sweep::{MAX_GAP_MM, MAX_RADIUS_MM};
 use crate::calibration::target::Target;
+use crate::robot::khepera::ir::IrSensors;
+use crate::robot::khepera::profile::{IrProfile, DEFAULT_NAME};
+use crate::support::error::{Error, Result};
+use crate::support::rng::{rng_for, stream};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
 

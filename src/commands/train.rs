@@ -4,12 +4,12 @@
 //! folder and its training curve, and prints the validation scores.
 
 use super::{dataset_or_default, wrote, Bar};
-use crate::world::arena::Arena;
 use crate::data::dataset::Dataset;
-use crate::support::error::Result;
 use crate::model::reference::train_reference;
 use crate::model::{InputScaling, ReferenceConfig, TrainConfig, TrainOutcome, CURVE_PNG};
+use crate::support::error::Result;
 use crate::support::staged::StagedDir;
+use crate::world::arena::Arena;
 use clap::Args;
 use std::path::{Path, PathBuf};
 

@@ -10,14 +10,14 @@
 //! for validation). A point's rows are numbered 0, 1, … by their `rotation`
 //! label (unique within the point), or in file order without that column.
 
-use crate::world::arena::Arena;
-use crate::robot::khepera::ir_columns::{self, IR_COLUMNS};
-use crate::support::table;
 use crate::data::dataset::{Dataset, Manifest, Sample, Source, FORMAT_VERSION};
-use crate::support::error::{Error, Result};
+use crate::robot::khepera::ir_columns::{self, IR_COLUMNS};
 use crate::robot::khepera::profile::IrProfile;
 use crate::robot::khepera::{Pose, RobotParams, BODY_RADIUS, N_SENSORS};
+use crate::support::error::{Error, Result};
 use crate::support::limits::{self, Quantity};
+use crate::support::table;
+use crate::world::arena::Arena;
 use std::path::Path;
 
 /// Largest `point` or `rotation` label accepted.
@@ -109,11 +109,9 @@ pub fn parse_readings(path: &Path, text: &str, arena: &Arena) -> Result<Vec<Samp
         let line = *line;
         let x = table::number(path, line, "x", &f[cx])?;
         let y = table::number(path, line, "y", &f[cy])?;
-        let theta = limits::check_heading_deg(
-            "theta_deg",
-            table::number(path, line, "theta_deg", &f[ct])?,
-        )
-        .map_err(|e| Error::format(path, format!("line {line}: {e}")))?;
+        let theta =
+            limits::check_heading_deg("theta_deg", table::number(path, line, "theta_deg", &f[ct])?)
+                .map_err(|e| Error::format(path, format!("line {line}: {e}")))?;
         let ir = ir_columns::readings(path, line, f, &ir_cols)?;
         if !(x > 0.0 && y > 0.0 && x < w && y < h) {
             return Err(Error::format(

@@ -4,8 +4,8 @@
 //! something if the grid spans the arena's walls [0, W] × [0, H]. A map of
 //! one cell, or of another arena, would otherwise score as if it were good.
 
-use crate::world::arena::Arena;
 use crate::support::error::{Error, Result};
+use crate::world::arena::Arena;
 use crate::world::grid::GridSpec;
 
 /// Checks that `map` covers the arena's extent, within one cell of the

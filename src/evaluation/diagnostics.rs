@@ -12,11 +12,11 @@
 //! eq. (34), inside cells excluded. Wall recall and free accuracy say on
 //! which side of 1/2 the map puts the observed P and B cells.
 
-use crate::world::ideal::CellClass;
-use crate::support::error::{Error, Result};
-use crate::fusion::CellCounters;
-use crate::world::grid::{Grid, ProbabilityGrid};
 use crate::evaluation::metrics::{cross_entropy, ideal_value};
+use crate::fusion::CellCounters;
+use crate::support::error::{Error, Result};
+use crate::world::grid::{Grid, ProbabilityGrid};
+use crate::world::ideal::CellClass;
 use serde::{Deserialize, Serialize};
 
 /// The diagnostics of one map and its routes, in the order of the CSV columns.
@@ -100,7 +100,11 @@ impl CoverageTrack {
     /// # Panics
     /// If `counters` is of a smaller grid than the ideal map.
     pub fn share(&self, counters: &CellCounters) -> f64 {
-        let seen = self.scored.iter().filter(|&&i| counters.observed(i)).count();
+        let seen = self
+            .scored
+            .iter()
+            .filter(|&&i| counters.observed(i))
+            .count();
         share(seen, self.scored.len())
     }
 }

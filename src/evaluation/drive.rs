@@ -70,7 +70,10 @@ impl DriveConfig {
             ("slack_s", self.slack_s),
         ] {
             if !(v.is_finite() && v > 0.0 && v <= 1000.0) {
-                return Err(Error::field(field, format!("must be in (0, 1000], got {v}")));
+                return Err(Error::field(
+                    field,
+                    format!("must be in (0, 1000], got {v}"),
+                ));
             }
         }
         Ok(())
@@ -190,10 +193,21 @@ mod tests {
         // about 1.4 m at 5 cm/s plus the turns
         assert!(d.seconds > 20.0 && d.seconds < 60.0, "{d:?}");
         let through = [Vec2::new(0.2, 0.3), Vec2::new(0.8, 0.3)];
-        let d = drive_route(&a, &through, &sensors, ExploreConfig::default(), 50, &cfg, 1);
+        let d = drive_route(
+            &a,
+            &through,
+            &sensors,
+            ExploreConfig::default(),
+            50,
+            &cfg,
+            1,
+        );
         assert_ne!(d.end, DriveEnd::Arrived, "{d:?}");
         // the same seed drives the same way
         let again = drive_route(&a, &around, &sensors, ExploreConfig::default(), 50, &cfg, 1);
-        assert_eq!(again, drive_route(&a, &around, &sensors, ExploreConfig::default(), 50, &cfg, 1));
+        assert_eq!(
+            again,
+            drive_route(&a, &around, &sensors, ExploreConfig::default(), 50, &cfg, 1)
+        );
     }
 }

@@ -16,8 +16,8 @@
 //! sonar lab) and compares rules at that resolution only.
 
 use crate::planning::astar::route_length_m;
-use crate::world::distance::distance_transform;
 use crate::support::error::{Error, Result};
+use crate::world::distance::distance_transform;
 use crate::world::grid::{Grid, GridSpec, ProbabilityGrid};
 use crate::world::ideal::CellClass;
 use serde::{Deserialize, Serialize};
@@ -189,7 +189,11 @@ pub fn score_map(map: &ProbabilityGrid, ideal: &Grid<CellClass>) -> Result<MapSc
 /// perimeter cell of it (d_min of eq. 36 before the unit; +∞ everywhere if
 /// the map has none). Compute it once per ideal map and reuse it.
 pub fn perimeter_distances(ideal: &Grid<CellClass>) -> Grid<f64> {
-    let site: Vec<bool> = ideal.data.iter().map(|&c| c == CellClass::Perimeter).collect();
+    let site: Vec<bool> = ideal
+        .data
+        .iter()
+        .map(|&c| c == CellClass::Perimeter)
+        .collect();
     distance_transform(ideal.spec, &site)
 }
 
@@ -244,8 +248,8 @@ pub fn route_totals(routes: &[Vec<(usize, usize)>], dist: &Grid<f64>) -> RouteTo
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::world::ideal::ideal_probabilities;
     use crate::world::geometry::Vec2;
+    use crate::world::ideal::ideal_probabilities;
     use CellClass::{Free as F, Inside as I, Perimeter as P};
 
     fn spec(width: usize, height: usize, resolution: f64) -> GridSpec {

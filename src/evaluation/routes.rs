@@ -5,7 +5,7 @@
 //! oracle's: the shortest route on the true map with the body inflated.
 
 use crate::planning::costmap::{waypoints, Costmap, CostmapConfig};
-use crate::planning::routes::Pair;
+use crate::planning::routes::{Pair, Route};
 use crate::robot::khepera::BODY_RADIUS;
 use crate::world::arena::Arena;
 use crate::world::geometry::Vec2;
@@ -84,6 +84,59 @@ pub fn oracle_lengths(
             Some(geometry(arena, &pts, radius).length_m)
         })
         .collect()
+}
+
+/// A pair's index and its route's waypoints (m).
+pub type PairPoints = (usize, Vec<Vec2>);
+
+/// One map's routes judged in the true arena (the geometry; driving them
+/// is [`crate::evaluation::drive`]'s).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Judgement {
+    /// Routes found, of the pairs.
+    pub found: usize,
+    /// Found routes whose swept disc overlaps a true obstacle.
+    pub collide: usize,
+    /// Mean of length / the oracle's length, over found routes with an oracle.
+    pub length_ratio: Option<f64>,
+    /// Median over found routes of each route's smallest clearance (m).
+    pub min_clearance_m: Option<f64>,
+    /// Every found route's waypoints, the pair's index first.
+    pub points: Vec<PairPoints>,
+}
+
+/// Judges `routes` (one per pair, `None` where none was found) of a map on
+/// `spec` for a body of radius `radius`, against the oracle's lengths.
+pub fn judge_routes(
+    arena: &Arena,
+    spec: &GridSpec,
+    pairs: &[Pair],
+    routes: &[Option<Route>],
+    oracle: &[Option<f64>],
+    radius: f64,
+) -> Judgement {
+    let (mut collide, mut ratios, mut clearances, mut points) =
+        (0, Vec::new(), Vec::new(), Vec::new());
+    for (j, cells) in routes.iter().enumerate() {
+        let Some(cells) = cells else { continue };
+        let pts = route_points(spec, cells, &pairs[j]);
+        let g = geometry(arena, &pts, radius);
+        collide += usize::from(g.collides);
+        clearances.push(g.min_clearance_m);
+        if let Some(&Some(o)) = oracle.get(j) {
+            if o > 0.0 {
+                ratios.push(g.length_m / o);
+            }
+        }
+        points.push((j, pts));
+    }
+    Judgement {
+        found: points.len(),
+        collide,
+        length_ratio: crate::evaluation::stats::mean(&ratios),
+        min_clearance_m: crate::evaluation::stats::median(&mut clearances),
+        points,
+    }
 }
 
 fn cell(spec: &GridSpec, p: [f64; 2]) -> Option<(usize, usize)> {

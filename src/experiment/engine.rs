@@ -22,14 +22,15 @@ use super::shard::Shard;
 use crate::evaluation::diagnostics::{diagnose, CoverageTrack};
 use crate::evaluation::drive::{drive_route, DriveConfig, DriveEnd};
 use crate::evaluation::metrics::{perimeter_distances, route_totals, score_map};
-use crate::evaluation::routes::{geometry, oracle_lengths, route_points, ROBOT_RADIUS_M};
+use crate::evaluation::routes::{judge_routes, oracle_lengths, PairPoints, ROBOT_RADIUS_M};
+use crate::evaluation::stats::mean;
 use crate::fusion::{OnlineFusion, Prior, PriorChoice, Rule};
 use crate::mapping::config::{ExplorePolicy, MapConfig, PoseSource};
 use crate::mapping::survey::survey_online;
 use crate::mapping::InverseModel;
 use crate::planning::astar::{Connectivity, PlanOptions};
 use crate::planning::costmap::CostmapConfig;
-use crate::planning::routes::{plan_routes, Pair, Planner, PlannerKind};
+use crate::planning::routes::{plan_routes, Pair, Planner, PlannerKind, Route};
 use crate::robot::khepera::ir::IrSensors;
 use crate::robot::khepera::Pose;
 use crate::support::error::{Error, Result};
@@ -174,7 +175,7 @@ pub struct KeptMap {
     pub observed: Grid<u32>,
     /// Per planner (its row label): the waypoints of every pair's route
     /// (empty where none was found), the pair's index first.
-    pub routes: Vec<(String, Vec<(usize, Vec<Vec2>)>)>,
+    pub routes: Vec<(String, Vec<PairPoints>)>,
     /// The route cells of the first planner, for the plots.
     pub route_cells: Vec<Vec<(usize, usize)>>,
     /// The robot's true path (unit 0 only; empty otherwise).
@@ -257,7 +258,10 @@ impl Plan {
         super::check_own_priors(&settings.rules, &settings.priors)?;
         settings.axes.validate()?;
         super::check_mu_floor(settings.mu_floor)?;
-        settings.costmap.validate().map_err(|e| e.within("costmap"))?;
+        settings
+            .costmap
+            .validate()
+            .map_err(|e| e.within("costmap"))?;
         settings.drive.validate().map_err(|e| e.within("drive"))?;
         settings.pairs.validate()?;
         let arena = Arena::load(&settings.arena)?;
@@ -330,7 +334,11 @@ impl Plan {
     /// Rows per unit: one per prior, rule and planner (at every checkpoint).
     pub fn rows_per_unit(&self) -> usize {
         let s = &self.settings;
-        let checkpoints = if s.checkpoints { s.axes.iterations.len() } else { 1 };
+        let checkpoints = if s.checkpoints {
+            s.axes.iterations.len()
+        } else {
+            1
+        };
         let planners = if s.routes { self.planners().len() } else { 1 };
         s.priors.len() * s.rules.len() * planners * checkpoints
     }
@@ -372,7 +380,11 @@ impl Plan {
                 .iter()
                 .try_fold(0u64, |acc, &i| acc.checked_add(i as u64))
         };
-        let runs = if self.settings.checkpoints { 1 } else { axes.iterations.len() };
+        let runs = if self.settings.checkpoints {
+            1
+        } else {
+            axes.iterations.len()
+        };
         let total = per_seed
             .and_then(|n| n.checked_mul(regimes as u64))
             .and_then(|n| n.checked_mul(seeds.len() as u64));
@@ -383,7 +395,11 @@ impl Plan {
             total.map_or("too many".to_string(), |n| n.to_string())
         );
         limits::current()
-            .check(Quantity::Updates, &label, total.map_or(Size(None), Size::from))
+            .check(
+                Quantity::Updates,
+                &label,
+                total.map_or(Size(None), Size::from),
+            )
             .map(|_| ())
     }
 }
@@ -531,7 +547,11 @@ fn checkpoint_rows(
     let s = &plan.settings;
     let counts = fusion.counters();
     let unknown: Vec<bool> = (0..counts.len()).map(|i| !counts.observed(i)).collect();
-    let planners = if s.routes { plan.planners() } else { Vec::new() };
+    let planners = if s.routes {
+        plan.planners()
+    } else {
+        Vec::new()
+    };
     for (k, (rule, _, prior)) in schemes.iter().enumerate() {
         let map = Grid {
             spec: plan.spec,
@@ -575,7 +595,10 @@ fn checkpoint_rows(
                 if pi == 0 {
                     route_cells = found.clone();
                 }
-                kept_routes.push((format!("{label}{}", lambda_suffix(plan, *kind, *base_cost)), judged));
+                kept_routes.push((
+                    format!("{label}{}", lambda_suffix(plan, *kind, *base_cost)),
+                    judged,
+                ));
             }
         }
         if keep {
@@ -615,30 +638,25 @@ fn judge(
     plan: &Plan,
     unit: &Unit,
     salt: usize,
-    routes: &[Option<Vec<(usize, usize)>>],
+    routes: &[Option<Route>],
     m: &mut Metrics,
 ) -> Vec<(usize, Vec<Vec2>)> {
     let s = &plan.settings;
-    let (mut found, mut collide, mut arrived) = (0usize, 0usize, 0usize);
-    let (mut drive_collided, mut timed_out) = (0usize, 0usize);
-    let (mut ratios, mut clearances, mut seconds) = (Vec::new(), Vec::new(), Vec::new());
-    let mut kept = Vec::new();
-    for (j, route) in routes.iter().enumerate() {
-        let Some(cells) = route else { continue };
-        found += 1;
-        let points = route_points(&plan.spec, cells, &plan.pairs[j]);
-        let g = geometry(&plan.arena, &points, ROBOT_RADIUS_M);
-        collide += usize::from(g.collides);
-        clearances.push(g.min_clearance_m);
-        if let Some(Some(oracle)) = plan.oracle.get(j) {
-            if *oracle > 0.0 {
-                ratios.push(g.length_m / oracle);
-            }
-        }
-        let seed = drive_seed(unit.seed, unit.index, salt, j);
+    let judged = judge_routes(
+        &plan.arena,
+        &plan.spec,
+        &plan.pairs,
+        routes,
+        &plan.oracle,
+        ROBOT_RADIUS_M,
+    );
+    let (mut arrived, mut drive_collided, mut timed_out) = (0usize, 0usize, 0usize);
+    let mut seconds = Vec::new();
+    for (j, points) in &judged.points {
+        let seed = drive_seed(unit.seed, unit.index, salt, *j);
         let d = drive_route(
             &plan.arena,
-            &points,
+            points,
             &plan.sensors,
             s.map.robot,
             unit.regime.calibrate_every,
@@ -654,37 +672,13 @@ fn judge(
             DriveEnd::TimedOut => timed_out += 1,
             DriveEnd::Missed => {}
         }
-        kept.push((j, points));
     }
-    m.set(Metric::Routes, Some(routes.len() as f64));
-    m.set(Metric::Found, Some(found as f64));
-    m.set(Metric::Collide, Some(collide as f64));
+    m.set_judgement(routes.len(), &judged);
     m.set(Metric::Arrived, Some(arrived as f64));
     m.set(Metric::DriveCollided, Some(drive_collided as f64));
     m.set(Metric::TimedOut, Some(timed_out as f64));
     m.set(Metric::DriveSeconds, mean(&seconds));
-    m.set(Metric::LengthRatio, mean(&ratios));
-    m.set(Metric::MinClearance, median(&mut clearances));
-    kept
-}
-
-/// The mean of `v` (`None` if empty).
-fn mean(v: &[f64]) -> Option<f64> {
-    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
-}
-
-/// The median of `v` (`None` if empty).
-fn median(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
+    judged.points
 }
 
 /// The seed of one drive: the unit's seed, the unit, the map and the pair.
@@ -818,9 +812,8 @@ mod tests {
         let mut bad = base.clone();
         bad.priors.push(PriorChoice::Paper);
         assert!(Plan::new(bad).unwrap_err().to_string().contains("priors"));
-        // the toy model records no base rate: `model` cannot be resolved
-        let e = plan().schemes(None).map(|_| ()).unwrap_or(());
-        assert_eq!(e, ());
+        // the paper's prior needs no base rate; `model` does
+        assert!(plan().schemes(None).is_ok());
         let mut model_prior = base.clone();
         model_prior.priors = vec![PriorChoice::Model];
         let p = Plan::new(model_prior).unwrap();
@@ -829,7 +822,10 @@ mod tests {
         assert_eq!(p.schemes(Some(0.1)).unwrap()[0].1.evidence, 0.1);
         let mut bad = base.clone();
         bad.axes.iterations = vec![];
-        assert!(Plan::new(bad).unwrap_err().to_string().contains("iterations"));
+        assert!(Plan::new(bad)
+            .unwrap_err()
+            .to_string()
+            .contains("iterations"));
         let mut huge = base.clone();
         huge.axes.iterations = vec![1 << 40];
         let e = Plan::new(huge)
@@ -837,6 +833,9 @@ mod tests {
             .check_work(&[1, 2, 3], "--seeds")
             .unwrap_err()
             .to_string();
-        assert!(e.contains("--seeds") && e.contains("IRMODEL_MAX_UPDATES"), "{e}");
+        assert!(
+            e.contains("--seeds") && e.contains("IRMODEL_MAX_UPDATES"),
+            "{e}"
+        );
     }
 }

@@ -15,11 +15,11 @@ use super::report::{
     priors, values_of, with_prior, PRIOR_NOTE,
 };
 use super::row::{rows_csv, Key, Metric, ResultRow, UnitRow};
+use crate::evaluation::drive::DriveConfig;
 use crate::evaluation::stats::{excludes_zero, mean_ci95};
 use crate::fusion::{PriorChoice, Rule};
 use crate::mapping::config::MapConfig;
 use crate::planning::astar::Connectivity;
-use crate::evaluation::drive::DriveConfig;
 use crate::planning::costmap::CostmapConfig;
 use crate::planning::routes::PlannerKind;
 use crate::plot::frontier::FrontierPoint;
@@ -150,7 +150,9 @@ fn q_of_method(method: &str) -> Option<f64> {
 /// `frontier.csv`: method, q, prior, seed, then every metric.
 const KEYS: [Key<ResultRow>; 4] = [
     ("method", |r| Cell::Text(r.method.clone())),
-    ("q", |r| q_of_method(&r.method).map_or(Cell::Empty, Cell::Real)),
+    ("q", |r| {
+        q_of_method(&r.method).map_or(Cell::Empty, Cell::Real)
+    }),
     ("prior", |r| Cell::Text(r.prior.clone())),
     ("seed", |r| Cell::Count(r.seed)),
 ];
@@ -166,17 +168,48 @@ const VIEW: [(Metric, usize); 7] = [
     (Metric::RoutesThroughObstacles, 2),
 ];
 
-/// The rows of one λ.
-fn at_lambda(rows: &[UnitRow], lambda: f64) -> Vec<ResultRow> {
+/// The rows of one planner and λ.
+fn at_lambda(rows: &[UnitRow], planner: &str, lambda: f64) -> Vec<ResultRow> {
     rows.iter()
-        .filter(|r| r.base_cost == lambda)
+        .filter(|r| r.base_cost == lambda && r.row.planner == planner)
         .map(|r| r.row.clone())
         .collect()
 }
 
-/// Per λ: `frontier.csv` (every prior) and one `frontier.png` per prior
-/// (the first `frontier.png`, the others `frontier-<prior>.png`), the first
-/// λ in `dir`, the others in `dir/lambda-<λ>/`; then `frontier.md` in `dir`.
+/// The (planner, λ) groups of the rows, in first-seen order: the paper
+/// planner once per λ, the costmap planner once.
+fn route_groups(rows: &[UnitRow]) -> Vec<(&str, f64)> {
+    let mut out: Vec<(&str, f64)> = Vec::new();
+    for r in rows {
+        let key = (r.row.planner.as_str(), r.base_cost);
+        if !out.contains(&key) {
+            out.push(key);
+        }
+    }
+    out
+}
+
+/// A group's heading: its λ for the paper planner, else the planner.
+fn group_text(planner: &str, lambda: f64) -> String {
+    if planner == "paper" {
+        format!(
+            "λ = {lambda} (route cost Σ (λ + μ){})",
+            if lambda == 0.0 {
+                ", the paper's eq. 27"
+            } else {
+                ""
+            }
+        )
+    } else {
+        format!("the {planner} planner")
+    }
+}
+
+/// Per planner and λ: `frontier.csv` (every prior) and one `frontier.png`
+/// per prior (the first `frontier.png`, the others `frontier-<prior>.png`),
+/// the first group in `dir`, the paper planner's other λ in
+/// `dir/lambda-<λ>/`, the costmap planner in `dir/costmap/`; then
+/// `frontier.md` in `dir`.
 pub fn write_tables(
     config: &FrontierConfig,
     seeds: &[u64],
@@ -184,18 +217,19 @@ pub fn write_tables(
     base_rate: Option<f64>,
     dir: &Path,
 ) -> Result<()> {
-    for (k, &lambda) in config.base_cost.iter().enumerate() {
-        let at = at_lambda(rows, lambda);
-        let sub = if k == 0 {
-            dir.to_path_buf()
-        } else {
-            dir.join(format!("lambda-{lambda}"))
+    for (k, (planner, lambda)) in route_groups(rows).into_iter().enumerate() {
+        let at = at_lambda(rows, planner, lambda);
+        let sub = match (k, planner) {
+            (0, _) => dir.to_path_buf(),
+            (_, "paper") => dir.join(format!("lambda-{lambda}")),
+            _ => dir.join(planner),
         };
         let csv = sub.join("frontier.csv");
         crate::support::io::write_atomic(&csv, &rows_csv(&csv, &at, &KEYS, |r| &r.metrics)?)?;
         for (j, prior) in priors(&at).into_iter().enumerate() {
             let title = format!(
-                "P^-q frontier, λ = {lambda}, {} ({} seeds, mean ± 95 % CI)",
+                "P^-q frontier, {}, {} ({} seeds, mean ± 95 % CI)",
+                group_text(planner, lambda),
                 prior_text(prior, base_rate),
                 seeds.len()
             );
@@ -260,47 +294,47 @@ fn markdown(
     );
     let headers = headers(&["method", "q"], &VIEW);
     let q_text = |m: &str| q_of_method(m).map_or("–".to_string(), |q| format!("{q}"));
-    for &lambda in &config.base_cost {
-        let all = at_lambda(rows, lambda);
+    for (planner, lambda) in route_groups(rows) {
+        let all = at_lambda(rows, planner, lambda);
+        let group = group_text(planner, lambda);
         for prior in priors(&all) {
-        let at = with_prior(&all, prior);
-        let summary: Vec<Vec<String>> = methods(&at)
-            .iter()
-            .map(|m| {
-                let mut row = vec![m.to_string(), q_text(m)];
-                row.extend(
-                    VIEW.iter()
-                        .map(|&(metric, d)| format_ci(&values_of(&at, m, metric), d)),
-                );
-                row
-            })
-            .collect();
-        let diffs: Vec<Vec<String>> = methods(&at)
-            .iter()
-            .filter(|m| **m != base)
-            .map(|m| {
-                let mut row = vec![format!("{m} − {base}"), q_text(m)];
-                row.extend(
-                    VIEW.iter()
-                        .map(|&(metric, d)| marked_ci(&paired(&at, m, &base, metric), d)),
-                );
-                row
-            })
-            .collect();
-        s.push_str(&format!(
-            "\n## λ = {lambda} (route cost Σ (λ + μ){}), {}\n\n### Mean ± 95 % CI\n\n{}\n### Paired differences against {base}\n\n{}",
-            if lambda == 0.0 { ", the paper's eq. 27" } else { "" },
+            let at = with_prior(&all, prior);
+            let summary: Vec<Vec<String>> = methods(&at)
+                .iter()
+                .map(|m| {
+                    let mut row = vec![m.to_string(), q_text(m)];
+                    row.extend(
+                        VIEW.iter()
+                            .map(|&(metric, d)| format_ci(&values_of(&at, m, metric), d)),
+                    );
+                    row
+                })
+                .collect();
+            let diffs: Vec<Vec<String>> = methods(&at)
+                .iter()
+                .filter(|m| **m != base)
+                .map(|m| {
+                    let mut row = vec![format!("{m} − {base}"), q_text(m)];
+                    row.extend(
+                        VIEW.iter()
+                            .map(|&(metric, d)| marked_ci(&paired(&at, m, &base, metric), d)),
+                    );
+                    row
+                })
+                .collect();
+            s.push_str(&format!(
+            "\n## {group}, {}\n\n### Mean ± 95 % CI\n\n{}\n### Paired differences against {base}\n\n{}",
             prior_text(prior, base_rate),
             markdown_table(&headers, &summary),
             markdown_table(&headers, &diffs),
         ));
-        s.push_str(&verdicts(&at, &base));
+            s.push_str(&verdicts(&at, &base));
         }
         if priors(&all).len() > 1 {
             let mut view = VIEW.to_vec();
             view.extend([(Metric::WallRecall, 3), (Metric::FreeAccuracy, 3)]);
             s.push_str(&format!(
-                "\n## λ = {lambda}: between the priors (same readings per seed)\n\n{}",
+                "\n## {group}: between the priors (same readings per seed)\n\n{}",
                 prior_differences(&all, &view)
             ));
         }

@@ -16,7 +16,9 @@ use super::frontier::{self, FrontierConfig};
 use super::navigation::{self, NavigationConfig};
 use super::persistence::{self, PersistenceConfig};
 use super::regimes::{self, RegimesConfig};
-use super::row::{check_finite, coverage_csv, read_coverage, read_unit_rows, unit_csv, CoverageCurve, UnitRow};
+use super::row::{
+    check_finite, coverage_csv, read_coverage, read_unit_rows, unit_csv, CoverageCurve, UnitRow,
+};
 use super::shard::{find_shards, merge_rows, Shard, ShardInfo, INFO_FILE, ROWS_FILE};
 use super::table2::{self, Table2Config};
 use crate::mapping::InverseModel;
@@ -74,7 +76,10 @@ const REFUSED_BY_NAVIGATION: [(&str, &str); 3] = [
         "map.iterations",
         "is set by the top-level `iterations` (the checkpoints of each run)",
     ),
-    ("map.explore", "is set per run by the top-level `explore` list"),
+    (
+        "map.explore",
+        "is set per run by the top-level `explore` list",
+    ),
 ];
 
 /// Config keys persistence refuses besides: its checkpoints and poses set them.
@@ -320,7 +325,13 @@ impl Study {
             let run = run_stem(self, m);
             let stem = format!("{}-{}-{run}", m.method, m.prior);
             let observed = format!("observed-{run}.csv");
-            crate::world::ros_map::save_map_files(&m.map, &m.observed, &observed, &maps_dir, &stem)?;
+            crate::world::ros_map::save_map_files(
+                &m.map,
+                &m.observed,
+                &observed,
+                &maps_dir,
+                &stem,
+            )?;
             files.extend(["pgm", "yaml", "csv"].map(|e| format!("maps/{stem}.{e}")));
             if !counted.contains(&(m.unit, m.regime.iterations)) {
                 let text = crate::world::ros_map::counts_csv(&m.observed);
@@ -408,12 +419,7 @@ pub struct Merged {
 pub fn merge(dir: &Path) -> Result<Merged> {
     let folders = find_shards::<Experiment>(dir)?;
     let info = folders[0].1.clone();
-    let study = Study::new(
-        info.experiment.clone(),
-        info.seeds.len(),
-        "seeds",
-        None,
-    )?;
+    let study = Study::new(info.experiment.clone(), info.seeds.len(), "seeds", None)?;
     if study.seeds != info.seeds {
         return Err(Error::format(
             folders[0].0.join(INFO_FILE),
@@ -484,7 +490,11 @@ mod tests {
     fn the_shipped_configs_are_the_defaults() {
         for name in ["table2", "frontier", "regimes", "persistence", "navigation"] {
             let file = Experiment::load(name, Some(&shipped(name))).unwrap();
-            assert_eq!(file, Experiment::load(name, None).unwrap(), "experiments/{name}.toml");
+            assert_eq!(
+                file,
+                Experiment::load(name, None).unwrap(),
+                "experiments/{name}.toml"
+            );
         }
     }
 

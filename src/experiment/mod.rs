@@ -11,8 +11,8 @@
 pub mod engine;
 pub mod frontier;
 pub mod khepera;
-pub mod pairs;
 pub mod navigation;
+pub mod pairs;
 pub mod persistence;
 pub mod regimes;
 pub mod report;

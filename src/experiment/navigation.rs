@@ -11,7 +11,7 @@
 
 use super::engine::{Axes, Keep, Settings};
 use super::pairs::PairsConfig;
-use super::report::{format_ci, marked_ci, markdown_table, prior_text, PRIOR_NOTE};
+use super::report::{format_ci, markdown_table, marked_ci, prior_text, PRIOR_NOTE};
 use super::row::{rows_csv, CoverageCurve, Key, Metric, UnitRow};
 use crate::evaluation::drive::DriveConfig;
 use crate::evaluation::stats::mean_ci95;
@@ -213,7 +213,12 @@ pub fn write_tables(
     let file = dir.join("coverage.csv");
     crate::support::io::write_atomic(&file, &super::row::coverage_csv(&file, coverage)?)?;
     plot_success(rows, seeds.len(), base_rate, &dir.join("success.png"))?;
-    plot_coverage(coverage, &config.arena, seeds.len(), &dir.join("coverage.png"))?;
+    plot_coverage(
+        coverage,
+        &config.arena,
+        seeds.len(),
+        &dir.join("coverage.png"),
+    )?;
     let md = markdown(config, seeds, rows, coverage, base_rate);
     crate::support::io::write_string(&dir.join("navigation.md"), &md)
 }
@@ -228,15 +233,27 @@ fn checkpoints(rows: &[UnitRow]) -> Vec<usize> {
 
 /// Success rate against iterations: a panel per rule, a curve per policy,
 /// planner and prior (dashed: the paper's prior).
-fn plot_success(rows: &[UnitRow], n_seeds: usize, base_rate: Option<f64>, path: &Path) -> Result<()> {
+fn plot_success(
+    rows: &[UnitRow],
+    n_seeds: usize,
+    base_rate: Option<f64>,
+    path: &Path,
+) -> Result<()> {
     let mut curves: Vec<Curve> = Vec::new();
     let its = checkpoints(rows);
     for g in groups(rows).into_iter().filter(|g| g.iterations == its[0]) {
         let points = its
             .iter()
             .map(|&it| {
-                let at = Group { iterations: it, ..g };
-                let v: Vec<f64> = rows.iter().filter(|r| at.holds(r)).filter_map(success).collect();
+                let at = Group {
+                    iterations: it,
+                    ..g
+                };
+                let v: Vec<f64> = rows
+                    .iter()
+                    .filter(|r| at.holds(r))
+                    .filter_map(success)
+                    .collect();
                 let (mean, half) = mean_ci95(&v);
                 (it as f64, mean, if half.is_finite() { half } else { 0.0 })
             })
@@ -253,7 +270,8 @@ fn plot_success(rows: &[UnitRow], n_seeds: usize, base_rate: Option<f64>, path: 
             points,
         });
     }
-    let title = format!("Closed-loop success (arrived, no collision) against iterations ({n_seeds} seeds)");
+    let title =
+        format!("Closed-loop success (arrived, no collision) against iterations ({n_seeds} seeds)");
     let axes = PlotAxes {
         title: &title,
         y_desc: "success rate",
@@ -285,17 +303,31 @@ fn policies(coverage: &[CoverageCurve]) -> Vec<ExplorePolicy> {
 }
 
 /// Coverage against iterations, mean ± 95 % CI over seeds, per policy.
-fn plot_coverage(coverage: &[CoverageCurve], arena: &str, n_seeds: usize, path: &Path) -> Result<()> {
+fn plot_coverage(
+    coverage: &[CoverageCurve],
+    arena: &str,
+    n_seeds: usize,
+    path: &Path,
+) -> Result<()> {
     let last = coverage
         .iter()
         .filter_map(|c| c.points.last().map(|p| p.0))
         .max()
         .unwrap_or(0)
-        .max(coverage.iter().map(|c| c.regime.iterations).max().unwrap_or(0));
+        .max(
+            coverage
+                .iter()
+                .map(|c| c.regime.iterations)
+                .max()
+                .unwrap_or(0),
+        );
     let curves: Vec<Curve> = policies(coverage)
         .into_iter()
         .map(|policy| {
-            let runs: Vec<&CoverageCurve> = coverage.iter().filter(|c| c.regime.explore == policy).collect();
+            let runs: Vec<&CoverageCurve> = coverage
+                .iter()
+                .filter(|c| c.regime.explore == policy)
+                .collect();
             let points = (0..=last)
                 .step_by(COVERAGE_EVERY)
                 .skip(1)
@@ -313,7 +345,8 @@ fn plot_coverage(coverage: &[CoverageCurve], arena: &str, n_seeds: usize, path: 
             }
         })
         .collect();
-    let title = format!("Coverage of the free and perimeter cells ({n_seeds} seeds, mean ± 95 % CI)");
+    let title =
+        format!("Coverage of the free and perimeter cells ({n_seeds} seeds, mean ± 95 % CI)");
     let axes = PlotAxes {
         title: &title,
         y_desc: "coverage",
@@ -333,14 +366,24 @@ fn reaches(c: &CoverageCurve, share: f64) -> Option<usize> {
 fn coverage_section(coverage: &[CoverageCurve]) -> String {
     let mut body = Vec::new();
     for policy in policies(coverage) {
-        let runs: Vec<&CoverageCurve> = coverage.iter().filter(|c| c.regime.explore == policy).collect();
+        let runs: Vec<&CoverageCurve> = coverage
+            .iter()
+            .filter(|c| c.regime.explore == policy)
+            .collect();
         let mut line = vec![policy.name().to_string()];
         for share in [0.9, 0.95] {
-            let its: Vec<f64> = runs.iter().filter_map(|c| reaches(c, share)).map(|i| i as f64).collect();
+            let its: Vec<f64> = runs
+                .iter()
+                .filter_map(|c| reaches(c, share))
+                .map(|i| i as f64)
+                .collect();
             line.push(format!("{} of {}", its.len(), runs.len()));
             line.push(format_ci(&its, 0));
         }
-        let fin: Vec<f64> = runs.iter().filter_map(|c| c.points.last().map(|p| p.1)).collect();
+        let fin: Vec<f64> = runs
+            .iter()
+            .filter_map(|c| c.points.last().map(|p| p.1))
+            .collect();
         line.push(format_ci(&fin, 3));
         body.push(line);
     }
@@ -360,7 +403,12 @@ fn coverage_section(coverage: &[CoverageCurve]) -> String {
             .iter()
             .find(|c| c.regime.explore == policy && c.seed == seed)
     };
-    let seeds: Vec<u64> = coverage.iter().map(|c| c.seed).collect::<std::collections::BTreeSet<_>>().into_iter().collect();
+    let seeds: Vec<u64> = coverage
+        .iter()
+        .map(|c| c.seed)
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
     let mut faster = 0;
     let mut compared = 0;
     for &seed in &seeds {
@@ -432,11 +480,18 @@ fn markdown(
             let v: Vec<f64> = by_seed(rows, &g, metric).into_iter().map(|p| p.1).collect();
             line.push(format_ci(&v, digits));
         }
-        let v: Vec<f64> = rows.iter().filter(|r| g.holds(r)).filter_map(success).collect();
+        let v: Vec<f64> = rows
+            .iter()
+            .filter(|r| g.holds(r))
+            .filter_map(success)
+            .collect();
         line.push(format_ci(&v, 3));
         body.push(line);
     }
-    s.push_str(&format!("\n## Every map and planner\n\n{}", markdown_table(&headers, &body)));
+    s.push_str(&format!(
+        "\n## Every map and planner\n\n{}",
+        markdown_table(&headers, &body)
+    ));
     s.push_str(&paired_section(rows));
     s.push_str(&targets_section(rows, config));
     s.push_str("\n## Coverage (sampled every 10 iterations)\n\n");
@@ -461,7 +516,10 @@ fn paired_section(rows: &[UnitRow]) -> String {
     let mut body = Vec::new();
     let mut push = |what: String, a: &Group, b: &Group| {
         let ds = paired(&success_by_seed(rows, a), &success_by_seed(rows, b));
-        let dc = paired(&by_seed(rows, a, Metric::Collide), &by_seed(rows, b, Metric::Collide));
+        let dc = paired(
+            &by_seed(rows, a, Metric::Collide),
+            &by_seed(rows, b, Metric::Collide),
+        );
         if !ds.is_empty() {
             body.push(vec![what, marked_ci(&ds, 3), marked_ci(&dc, 1)]);
         }
@@ -469,17 +527,43 @@ fn paired_section(rows: &[UnitRow]) -> String {
     for b in &gs {
         let context = format!("{}, {} its", b.explore.name(), b.iterations);
         if b.planner == PlannerKind::Costmap.name() {
-            let a = Group { planner: PlannerKind::Paper.name(), ..*b };
-            push(format!("costmap − paper planner: {context}, {} prior, {}", b.prior, b.method), &a, b);
+            let a = Group {
+                planner: PlannerKind::Paper.name(),
+                ..*b
+            };
+            push(
+                format!(
+                    "costmap − paper planner: {context}, {} prior, {}",
+                    b.prior, b.method
+                ),
+                &a,
+                b,
+            );
         }
         if b.prior == "model" {
-            let a = Group { prior: "paper", ..*b };
-            push(format!("model − paper prior: {context}, {}, {} planner", b.method, b.planner), &a, b);
+            let a = Group {
+                prior: "paper",
+                ..*b
+            };
+            push(
+                format!(
+                    "model − paper prior: {context}, {}, {} planner",
+                    b.method, b.planner
+                ),
+                &a,
+                b,
+            );
         }
         if b.explore == ExplorePolicy::Frontier {
-            let a = Group { explore: ExplorePolicy::Braitenberg, ..*b };
+            let a = Group {
+                explore: ExplorePolicy::Braitenberg,
+                ..*b
+            };
             push(
-                format!("frontier − braitenberg: {} its, {} prior, {}, {} planner", b.iterations, b.prior, b.method, b.planner),
+                format!(
+                    "frontier − braitenberg: {} its, {} prior, {}, {} planner",
+                    b.iterations, b.prior, b.method, b.planner
+                ),
                 &a,
                 b,
             );
@@ -501,17 +585,41 @@ fn targets_section(rows: &[UnitRow], config: &NavigationConfig) -> String {
     let n = config.pairs.count as f64;
     let mut lines = String::new();
     for g in groups(rows).into_iter().filter(|g| g.iterations == last) {
-        let ours = g.explore == ExplorePolicy::Frontier && g.prior == "model" && g.planner == PlannerKind::Costmap.name();
-        let papers = g.explore == ExplorePolicy::Braitenberg && g.prior == "paper" && g.planner == PlannerKind::Paper.name();
+        let ours = g.explore == ExplorePolicy::Frontier
+            && g.prior == "model"
+            && g.planner == PlannerKind::Costmap.name();
+        let papers = g.explore == ExplorePolicy::Braitenberg
+            && g.prior == "paper"
+            && g.planner == PlannerKind::Paper.name();
         if !(ours || papers) {
             continue;
         }
-        let mean = |m: Metric| mean_ci95(&by_seed(rows, &g, m).into_iter().map(|p| p.1).collect::<Vec<_>>()).0;
+        let mean = |m: Metric| {
+            mean_ci95(
+                &by_seed(rows, &g, m)
+                    .into_iter()
+                    .map(|p| p.1)
+                    .collect::<Vec<_>>(),
+            )
+            .0
+        };
         let (found, collide) = (mean(Metric::Found), mean(Metric::Collide));
-        let rate = mean_ci95(&success_by_seed(rows, &g).into_iter().map(|p| p.1).collect::<Vec<_>>()).0;
+        let rate = mean_ci95(
+            &success_by_seed(rows, &g)
+                .into_iter()
+                .map(|p| p.1)
+                .collect::<Vec<_>>(),
+        )
+        .0;
         let verdict = if ours {
-            let met = found >= TARGET_FOUND * n && collide <= TARGET_COLLIDE * n && rate >= TARGET_SUCCESS;
-            if met { "targets met" } else { "targets NOT met" }
+            let met = found >= TARGET_FOUND * n
+                && collide <= TARGET_COLLIDE * n
+                && rate >= TARGET_SUCCESS;
+            if met {
+                "targets met"
+            } else {
+                "targets NOT met"
+            }
         } else {
             "the paper's pipeline, no target"
         };

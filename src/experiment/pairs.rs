@@ -203,7 +203,13 @@ mod tests {
             assert!(arena.clearance(a) >= 0.03 && arena.clearance(b) >= 0.03);
             assert!((a - b).norm() >= 0.4 * 1.28);
         }
-        let again = generate_pairs(&arena, spec, &rules, &mut crate::support::rng::rng_for(7, 20)).unwrap();
+        let again = generate_pairs(
+            &arena,
+            spec,
+            &rules,
+            &mut crate::support::rng::rng_for(7, 20),
+        )
+        .unwrap();
         assert_eq!(pairs, again);
     }
 }

@@ -11,11 +11,11 @@ use super::engine::{Axes, Keep, Settings};
 use super::pairs::PairsConfig;
 use super::report::{format_ci, markdown_table, methods, prior_text, priors, values_of};
 use super::row::{rows_csv, Key, Metric, ResultRow, UnitRow};
+use crate::evaluation::drive::DriveConfig;
 use crate::evaluation::stats::mean_ci95;
 use crate::fusion::{PriorChoice, Rule};
 use crate::mapping::config::{MapConfig, PoseSource};
 use crate::planning::astar::Connectivity;
-use crate::evaluation::drive::DriveConfig;
 use crate::planning::costmap::CostmapConfig;
 use crate::plot::curves::{plot_curves, Axes as PlotAxes, Curve};
 use crate::support::error::Result;
@@ -182,7 +182,11 @@ fn curves(rows: &[UnitRow], base_rate: Option<f64>) -> Vec<Curve> {
                     })
                     .collect();
                 out.push(Curve {
-                    label: format!("{m}, {}, {} pose", prior_text(prior, base_rate), pose.name()),
+                    label: format!(
+                        "{m}, {}, {} pose",
+                        prior_text(prior, base_rate),
+                        pose.name()
+                    ),
                     dashed: prior == "paper",
                     panel: format!("{} pose", pose.name()),
                     points,
@@ -237,7 +241,11 @@ fn markdown(
                     body.push(line);
                 }
                 if let Some(line) = hold(&tagged, m, prior, &its) {
-                    holds.push(format!("{} pose, {}: {line}", pose.name(), prior_text(prior, base_rate)));
+                    holds.push(format!(
+                        "{} pose, {}: {line}",
+                        pose.name(),
+                        prior_text(prior, base_rate)
+                    ));
                 }
             }
             s.push_str(&format!(

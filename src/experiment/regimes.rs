@@ -11,10 +11,10 @@ use super::report::{
     values_of, with_prior, PRIOR_NOTE,
 };
 use super::row::{unit_csv, Metric, Regime, ResultRow, UnitRow};
+use crate::evaluation::drive::DriveConfig;
 use crate::fusion::{PriorChoice, Rule};
 use crate::mapping::config::{ExplorePolicy, MapConfig, PoseSource};
 use crate::planning::astar::Connectivity;
-use crate::evaluation::drive::DriveConfig;
 use crate::planning::costmap::CostmapConfig;
 use crate::planning::routes::PlannerKind;
 use crate::support::error::Result;
@@ -161,7 +161,7 @@ fn markdown(
     );
     let mut headers = vec![
         "regime",
-        "λ",
+        "λ or planner",
         "prior",
         Metric::Coverage.column().header,
         Metric::ConflictShare.column().header,
@@ -174,17 +174,23 @@ fn markdown(
     headers.extend(delta_headers.iter().map(String::as_str));
     let mut table = Vec::new();
     let mut between = Vec::new();
-    let mut regimes: Vec<(Regime, f64)> = Vec::new();
+    let mut regimes: Vec<(Regime, f64, &str)> = Vec::new();
     for r in rows {
-        let key = (r.regime, r.base_cost);
+        let key = (r.regime, r.base_cost, r.row.planner.as_str());
         if !regimes.contains(&key) {
             regimes.push(key);
         }
     }
-    for (regime, lambda) in &regimes {
+    for (regime, lambda, planner) in &regimes {
+        // The paper planner by its λ, the costmap planner by name.
+        let route_cost = if *planner == "paper" {
+            format!("{lambda}")
+        } else {
+            planner.to_string()
+        };
         let all: Vec<ResultRow> = rows
             .iter()
-            .filter(|r| r.regime == *regime && r.base_cost == *lambda)
+            .filter(|r| r.regime == *regime && r.base_cost == *lambda && r.row.planner == *planner)
             .map(|r| r.row.clone())
             .collect();
         let ps = priors(&all);
@@ -195,7 +201,7 @@ fn markdown(
             for m in methods(&at).into_iter().filter(|m| *m != base) {
                 let mut line = vec![
                     regime_name(regime),
-                    format!("{lambda}"),
+                    route_cost.clone(),
                     prior.to_string(),
                     cov.clone(),
                     conf.clone(),
@@ -214,7 +220,7 @@ fn markdown(
                 for m in methods(&all) {
                     let mut line = vec![
                         regime_name(regime),
-                        format!("{lambda}"),
+                        route_cost.clone(),
                         format!("{m}: {other} − {first}"),
                     ];
                     line.extend(DELTAS.iter().map(|&(metric, d)| {
@@ -227,7 +233,7 @@ fn markdown(
     }
     s.push_str(&markdown_table(&headers, &table));
     if !between.is_empty() {
-        let mut h = vec!["regime", "λ", "method"];
+        let mut h = vec!["regime", "λ or planner", "method"];
         h.extend(delta_headers.iter().map(String::as_str));
         s.push_str(&format!(
             "\n## Between the priors ({}; same readings per seed)\n\n{}",

@@ -148,6 +148,25 @@ pub fn priors(rows: &[ResultRow]) -> Vec<&str> {
     out
 }
 
+/// The planners of `rows`, in first-seen order.
+pub fn planners(rows: &[ResultRow]) -> Vec<&str> {
+    let mut out: Vec<&str> = Vec::new();
+    for r in rows {
+        if !out.contains(&r.planner.as_str()) {
+            out.push(&r.planner);
+        }
+    }
+    out
+}
+
+/// The rows planned by `planner`.
+pub fn with_planner(rows: &[ResultRow], planner: &str) -> Vec<ResultRow> {
+    rows.iter()
+        .filter(|r| r.planner == planner)
+        .cloned()
+        .collect()
+}
+
 /// The rows fused under `prior`.
 pub fn with_prior(rows: &[ResultRow], prior: &str) -> Vec<ResultRow> {
     rows.iter().filter(|r| r.prior == prior).cloned().collect()
@@ -155,7 +174,13 @@ pub fn with_prior(rows: &[ResultRow], prior: &str) -> Vec<ResultRow> {
 
 /// Per-seed differences of `metric` for `method`: under prior `b` minus
 /// under prior `a` (the same readings, only the prior differs).
-pub fn paired_priors(rows: &[ResultRow], method: &str, a: &str, b: &str, metric: Metric) -> Vec<f64> {
+pub fn paired_priors(
+    rows: &[ResultRow],
+    method: &str,
+    a: &str,
+    b: &str,
+    metric: Metric,
+) -> Vec<f64> {
     rows.iter()
         .filter(|r| r.method == method && r.prior == b)
         .filter_map(|r| {
@@ -231,6 +256,29 @@ pub fn diagnostics_table(rows: &[ResultRow]) -> String {
         .collect();
     markdown_table(&headers(&["method"], &view), &summary_rows(rows, &view))
 }
+
+/// How the routes fared in the true arena: one row per method, mean ± 95 %
+/// CI of found, swept-disc collisions, closed-loop arrivals, drive
+/// collisions and time-outs, length ratio and true clearance.
+pub fn routes_table(rows: &[ResultRow]) -> String {
+    let view: Vec<(Metric, usize)> = ROUTE_METRICS
+        .iter()
+        .map(|&m| (m, m.column().digits))
+        .collect();
+    markdown_table(&headers(&["method"], &view), &summary_rows(rows, &view))
+}
+
+/// The route judgements [`routes_table`] shows.
+pub const ROUTE_METRICS: [Metric; 8] = [
+    Metric::Found,
+    Metric::Collide,
+    Metric::Arrived,
+    Metric::DriveCollided,
+    Metric::TimedOut,
+    Metric::DriveSeconds,
+    Metric::LengthRatio,
+    Metric::MinClearance,
+];
 
 /// Which methods differ from `baseline` in `metric` beyond chance: the 95 %
 /// CI of their paired per-seed difference excludes 0 (needs ≥ 2 seeds).

@@ -176,7 +176,13 @@ pub const COLUMNS: [Column; 22] = [
         Kind::Count,
     ),
     column(Metric::TimedOut, "timed_out", "timed out", 1, Kind::Count),
-    column(Metric::DriveSeconds, "drive_s", "drive time (s)", 1, Kind::Real),
+    column(
+        Metric::DriveSeconds,
+        "drive_s",
+        "drive time (s)",
+        1,
+        Kind::Real,
+    ),
     column(
         Metric::LengthRatio,
         "length_ratio",
@@ -263,6 +269,16 @@ impl Metrics {
         self.0[metric as usize]
     }
 
+    /// The route judgement of a map's `routes` pairs: routes, found,
+    /// collide, length ratio and minimum clearance.
+    pub fn set_judgement(&mut self, routes: usize, j: &crate::evaluation::routes::Judgement) {
+        self.set(Metric::Routes, Some(routes as f64));
+        self.set(Metric::Found, Some(j.found as f64));
+        self.set(Metric::Collide, Some(j.collide as f64));
+        self.set(Metric::LengthRatio, j.length_ratio);
+        self.set(Metric::MinClearance, j.min_clearance_m);
+    }
+
     pub fn set(&mut self, metric: Metric, value: Option<f64>) {
         self.0[metric as usize] = value;
     }
@@ -297,9 +313,11 @@ impl Metrics {
 
     /// The first metric that is NaN or infinite, if any.
     pub fn first_non_finite(&self) -> Option<(Metric, f64)> {
-        COLUMNS
-            .iter()
-            .find_map(|c| self.get(c.metric).filter(|v| !v.is_finite()).map(|v| (c.metric, v)))
+        COLUMNS.iter().find_map(|c| {
+            self.get(c.metric)
+                .filter(|v| !v.is_finite())
+                .map(|v| (c.metric, v))
+        })
     }
 }
 
@@ -376,7 +394,11 @@ pub fn coverage_csv(path: &Path, curves: &[CoverageCurve]) -> Result<Vec<u8>> {
             ]
         })
     });
-    table::write_cells(path, &["unit", "explore", "seed", "iteration", "coverage"], rows)
+    table::write_cells(
+        path,
+        &["unit", "explore", "seed", "iteration", "coverage"],
+        rows,
+    )
 }
 
 /// Reads `coverage.csv` back (a shard's) for the sweep's `units`: an error
@@ -394,9 +416,13 @@ pub fn read_coverage(path: &Path, units: &[(Regime, u64)]) -> Result<Vec<Coverag
         }
         let unit = usize::try_from(count("unit")?).map_err(|_| "`unit`: too large".to_string())?;
         if unit >= units.len() {
-            return Err(format!("`unit` {unit}: the sweep has {} units", units.len()));
+            return Err(format!(
+                "`unit` {unit}: the sweep has {} units",
+                units.len()
+            ));
         }
-        let it = usize::try_from(count("iteration")?).map_err(|_| "`iteration`: too large".to_string())?;
+        let it = usize::try_from(count("iteration")?)
+            .map_err(|_| "`iteration`: too large".to_string())?;
         Ok((unit, it, share))
     })?;
     let mut out: Vec<CoverageCurve> = Vec::new();
@@ -608,16 +634,17 @@ mod tests {
                 "method,prior,planner,seed,sum_len_m,sum_alpha_d,fitness,augmented_occupancy,\
                  coverage,updates_median,conflict_share,fitness_observed,wall_recall,\
                  free_accuracy,cross_entropy,routes_through_obstacles,route_unobserved_share,\
-                 routes,found,collide,arrived,length_ratio,min_clearance_m\n"
+                 routes,found,collide,arrived,drive_collided,timed_out,drive_s,length_ratio,\
+                 min_clearance_m\n"
             ),
             "{text}"
         );
         assert!(text.contains(
-            "bayes,paper,paper,1,1.5,1.5,0.8,10.0,0.5,3.0,0.25,0.8,0.6,0.97,0.3,1,0.1,,,,,,\n"
+            "bayes,paper,paper,1,1.5,1.5,0.8,10.0,0.5,3.0,0.25,0.8,0.6,0.97,0.3,1,0.1,,,,,,,,,\n"
         ));
         assert!(
             text.contains(
-                "fuzzy-dombi,paper,paper,1,,,0.7,10.0,0.5,3.0,0.25,0.7,0.6,0.97,0.3,,,,,,,,\n"
+                "fuzzy-dombi,paper,paper,1,,,0.7,10.0,0.5,3.0,0.25,0.7,0.6,0.97,0.3,,,,,,,,,,,\n"
             ),
             "{text}"
         );

@@ -36,13 +36,14 @@ use super::row::{result_csv, Metric, Metrics, ResultRow, PAPER_METRICS};
 use crate::evaluation::diagnostics::diagnose;
 use crate::evaluation::metrics::perimeter_distances;
 use crate::evaluation::metrics::{route_totals, score_map};
+use crate::evaluation::routes::{judge_routes, oracle_lengths};
 use crate::fusion::dempster::DempsterGrid;
 use crate::fusion::evidence::Clamp;
 use crate::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
 use crate::fusion::CellCounters;
 use crate::fusion::{EvidenceGrid, Prior, PriorChoice, Rule};
 use crate::planning::astar::{Connectivity, PlanOptions};
-use crate::planning::routes::{plan_routes, Pair, Planner};
+use crate::planning::routes::{plan_routes, Pair, Planner, Route};
 use crate::plot::map::{cells_to_world, plot_map, Overlay};
 use crate::robot::khepera::Pose;
 use crate::robot::sonar::{
@@ -357,7 +358,13 @@ pub fn build_maps(
     let mut builders: Vec<(Method, String, Builder)> = config
         .methods
         .iter()
-        .map(|&m| (m, paper.clone(), Builder::new(m, config, Prior::PAPER, spec.len())))
+        .map(|&m| {
+            (
+                m,
+                paper.clone(),
+                Builder::new(m, config, Prior::PAPER, spec.len()),
+            )
+        })
         .collect();
     let mut copies: Vec<(Method, String)> = Vec::new();
     for choice in config.priors.iter().filter(|c| **c != PriorChoice::Paper) {
@@ -366,7 +373,11 @@ pub fn build_maps(
             if prior.is_paper() {
                 copies.push((m, choice.label()));
             } else {
-                builders.push((m, choice.label(), Builder::new(m, config, prior, spec.len())));
+                builders.push((
+                    m,
+                    choice.label(),
+                    Builder::new(m, config, prior, spec.len()),
+                ));
             }
         }
     }
@@ -433,7 +444,7 @@ pub struct Table1Report {
     pub observed: Vec<(u64, Grid<u32>)>,
     /// The paper-prior maps of the first seed with their routes (cells, row
     /// 0 at the bottom; none for maps not planned on), in `config.methods` order.
-    pub first_seed: Vec<(Method, ProbabilityGrid, Vec<Vec<(usize, usize)>>)>,
+    pub first_seed: Vec<(Method, ProbabilityGrid, Vec<Route>)>,
     /// The ideal map (eq. 34's reference), as probabilities.
     pub ideal: ProbabilityGrid,
     /// The text of `table1.md`.
@@ -457,6 +468,10 @@ pub fn run_table1(
     let pairs = config.pairs.pairs(&arena, spec, stream::TABLE1_PAIRS)?;
     let dist = perimeter_distances(&ideal);
     let planner = Planner::Paper(PlanOptions::connected(config.connectivity));
+    // Every route judged in the true room for the sonar robot's body (no
+    // closed-loop drive: that is the Khepera's simulation).
+    let radius = config.sonar.robot_radius_m;
+    let oracle = oracle_lengths(&ideal, &arena, &pairs, radius);
 
     let per_seed = config.methods.len()
         + (config.priors.len() - 1) * config.methods.iter().filter(|m| m.takes_a_prior()).count();
@@ -478,23 +493,26 @@ pub fn run_table1(
         ));
         for (method, prior, map) in maps {
             let scores = score_map(&map, &ideal)?;
-            let routes: Vec<Vec<(usize, usize)>> = if method.planned() {
+            let planned = if method.planned() {
                 plan_routes(&map, &[], &pairs, &planner, "the start/goal pairs")?
-                    .into_iter()
-                    .flatten()
-                    .collect()
             } else {
                 Vec::new()
             };
+            let routes: Vec<Vec<(usize, usize)>> = planned.iter().flatten().cloned().collect();
             let totals = method.planned().then(|| route_totals(&routes, &dist));
             let d = diagnose(&map, &ideal, &counters, &routes)?;
             crossings.push(method.planned().then_some(d.routes_through_obstacles));
+            let mut metrics = Metrics::of_map(totals, &scores, &d);
+            if method.planned() {
+                let judged = judge_routes(&arena, &spec, &pairs, &planned, &oracle, radius);
+                metrics.set_judgement(pairs.len(), &judged);
+            }
             rows.push(ResultRow {
                 method: method.name().to_string(),
                 prior: prior.clone(),
                 planner: if method.planned() { "paper" } else { "none" }.to_string(),
                 seed,
-                metrics: Metrics::of_map(totals, &scores, &d),
+                metrics,
             });
             if k == 0 && prior == PriorChoice::Paper.label() {
                 first_seed.push((method, map.clone(), routes));
@@ -548,7 +566,13 @@ impl Table1Report {
                 plot_map(map, Some(&arena), &title, &overlays, &file)?;
             }
             let title = format!("Ideal map of {} (cf. Fig. 7)", arena.name);
-            plot_map(&self.ideal, Some(&arena), &title, &[], &dir.join("fig07-ideal.png"))?;
+            plot_map(
+                &self.ideal,
+                Some(&arena),
+                &title,
+                &[],
+                &dir.join("fig07-ideal.png"),
+            )?;
         }
         let maps_dir = dir.join("maps");
         for (seed, counts) in &self.observed {
@@ -558,7 +582,8 @@ impl Table1Report {
         for (method, prior, seed, map) in &self.maps {
             let stem = format!("{}-{prior}-seed{seed}", method.name());
             let counts = self.observed.iter().find(|(s, _)| s == seed).map(|c| &c.1);
-            let counts = counts.ok_or_else(|| Error::invalid(format!("no counts of seed {seed}")))?;
+            let counts =
+                counts.ok_or_else(|| Error::invalid(format!("no counts of seed {seed}")))?;
             let file = format!("observed-seed{seed}.csv");
             crate::world::ros_map::save_map_files(map, counts, &file, &maps_dir, &stem)?;
         }
@@ -663,6 +688,11 @@ fn render_markdown(
         free_cells
     ));
     md.push_str(&markdown_table(&headers, &table_rows));
+    md.push_str(&format!(
+        "\nRoutes judged in the true room (the sonar robot's disc, radius {} m, swept along each route; length against the oracle's shortest safe route; not driven: the closed-loop drive is the Khepera's):\n\n{}",
+        config.sonar.robot_radius_m,
+        super::report::routes_table(rows)
+    ));
     md.push_str(&format!(
         "\nDiagnostics (mean ± 95 % CI; coverage, updates and conflicts are the same for every method):\n\n{}",
         diagnostics_table(rows)

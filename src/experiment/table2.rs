@@ -8,15 +8,16 @@
 use super::engine::{Axes, Keep, Plan, Settings};
 use super::pairs::PairsConfig;
 use super::report::{
-    diagnostics_table, markdown_table, means, ordering, paired_rows, paper_view, prior_differences,
-    prior_text, priors, significant_vs, summary_rows, with_prior, PAPER_TABLE2, PRIOR_NOTE,
+    diagnostics_table, markdown_table, means, ordering, paired_rows, paper_view, planners,
+    prior_differences, prior_text, priors, routes_table, significant_vs, summary_rows,
+    with_planner, with_prior, PAPER_TABLE2, PRIOR_NOTE,
 };
 use super::row::{result_csv, Metric, ResultRow, PAPER_METRICS};
+use crate::evaluation::drive::DriveConfig;
 use crate::evaluation::metrics::{score_map, MapScores};
 use crate::fusion::{PriorChoice, Rule};
 use crate::mapping::config::{MapConfig, PoseSource};
 use crate::planning::astar::Connectivity;
-use crate::evaluation::drive::DriveConfig;
 use crate::planning::costmap::CostmapConfig;
 use crate::planning::routes::PlannerKind;
 use crate::support::error::Result;
@@ -139,7 +140,14 @@ pub fn write_tables(
         "Table 2: route length vs safety (one point per seed)",
         &dir.join("comparison.png"),
     )?;
-    let md = markdown(config, seeds, rows, plan.pairs().len(), &uninformed, base_rate);
+    let md = markdown(
+        config,
+        seeds,
+        rows,
+        plan.pairs().len(),
+        &uninformed,
+        base_rate,
+    );
     crate::support::io::write_string(&dir.join("table2.md"), &md)
 }
 
@@ -156,38 +164,51 @@ fn markdown(
     let headers = ["method", "Σ Len (m)", "Σ α_d", "fitness", "a_O"];
     let base = rows.first().map_or("", |r| r.method.as_str());
     let mut sections = String::new();
-    for prior in priors(rows) {
-        let at = with_prior(rows, prior);
-        let mut ours = summary_rows(&at, &view);
-        ours.push(vec![
-            "uninformed (all 1/2)".into(),
-            "–".into(),
-            "–".into(),
-            format!("{:.4}", uninformed.fitness),
-            format!("{:.0}", uninformed.augmented_occupancy),
-        ]);
-        let name = prior_text(prior, base_rate);
-        sections.push_str(&format!(
-            "## Ours, {name}\n\n{}\n             ### Paired differences (same robot run per seed, only the fusion differs)\n\n{}\n             ### Diagnostics (what the scores rest on; coverage, updates and conflicts are the same for every rule)\n\n{}\n",
+    let planners = planners(rows);
+    for &planner in &planners {
+        let by_planner = with_planner(rows, planner);
+        // With one planner the sections are named by prior alone, as before.
+        let of = |prior: &str| match planners.len() {
+            1 => prior_text(prior, base_rate),
+            _ => format!("{}, the {planner} planner", prior_text(prior, base_rate)),
+        };
+        for prior in priors(&by_planner) {
+            let at = with_prior(&by_planner, prior);
+            let mut ours = summary_rows(&at, &view);
+            ours.push(vec![
+                "uninformed (all 1/2)".into(),
+                "–".into(),
+                "–".into(),
+                format!("{:.4}", uninformed.fitness),
+                format!("{:.0}", uninformed.augmented_occupancy),
+            ]);
+            let name = of(prior);
+            sections.push_str(&format!(
+            "## Ours, {name}\n\n{}\n### Paired differences (same robot run per seed, only the fusion differs)\n\n{}\n### Routes judged in the true arena and driven (per {n_pairs} pairs)\n\n{}\n### Diagnostics (what the scores rest on; coverage, updates and conflicts are the same for every rule)\n\n{}\n",
             markdown_table(&headers, &ours),
             markdown_table(&headers, &paired_rows(&at, base, &view)),
+            routes_table(&at),
             diagnostics_table(&at),
         ));
-    }
-    if priors(rows).len() > 1 {
-        let mut delta = paper_view();
-        delta.extend([
-            (Metric::WallRecall, 3),
-            (Metric::FreeAccuracy, 3),
-            (Metric::CrossEntropy, 4),
-            (Metric::RoutesThroughObstacles, 1),
-        ]);
-        sections.push_str(&format!(
-            "## Between the priors (same readings per seed, only the prior differs; `*`: the 95 % CI excludes 0)\n\n{}\n",
-            prior_differences(rows, &delta)
+        }
+        if priors(&by_planner).len() > 1 {
+            let mut delta = paper_view();
+            delta.extend([
+                (Metric::WallRecall, 3),
+                (Metric::FreeAccuracy, 3),
+                (Metric::CrossEntropy, 4),
+                (Metric::RoutesThroughObstacles, 1),
+            ]);
+            sections.push_str(&format!(
+            "## Between the priors{} (same readings per seed, only the prior differs; `*`: the 95 % CI excludes 0)\n\n{}\n",
+            if planners.len() > 1 { format!(", the {planner} planner") } else { String::new() },
+            prior_differences(&by_planner, &delta)
         ));
+        }
     }
-    let paper_rows = with_prior(rows, priors(rows).first().copied().unwrap_or("paper"));
+    // The orderings: the first planner's rows under the first prior.
+    let first = with_planner(rows, planners.first().copied().unwrap_or("paper"));
+    let paper_rows = with_prior(&first, priors(&first).first().copied().unwrap_or("paper"));
     let paper: Vec<Vec<String>> = PAPER_TABLE2
         .iter()
         .map(|p| {

@@ -423,7 +423,10 @@ mod tests {
         g.fuse(0, pi);
         assert!((g.probability(0) - 0.5).abs() < 1e-12);
         g.fuse(0, 1.0);
-        assert!((g.probability(0) - 0.999).abs() < 1e-9, "the clamp still bounds P");
+        assert!(
+            (g.probability(0) - 0.999).abs() < 1e-9,
+            "the clamp still bounds P"
+        );
         assert!(Prior::of_base_rate(0.0).is_err() && Prior::of_base_rate(f64::NAN).is_err());
         assert!(Prior::PAPER.is_paper() && !prior.is_paper());
     }

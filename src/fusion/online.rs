@@ -135,7 +135,6 @@ impl OnlineFusion {
         &self.counters
     }
 
-
     /// P of every cell under rule number `k`.
     pub fn probabilities(&self, k: usize) -> Vec<f64> {
         self.grids[k].probabilities()
@@ -270,7 +269,10 @@ mod tests {
         let rules = [Rule::J2, Rule::Bayes { prior: 0.5 }];
         let updates = random_updates(17, 100);
         for clamp in [None, Some(crate::fusion::DEFAULT_CLAMP)] {
-            let schemes = [(Rule::J2, Prior::PAPER), (Rule::Bayes { prior: 0.5 }, Prior::PAPER)];
+            let schemes = [
+                (Rule::J2, Prior::PAPER),
+                (Rule::Bayes { prior: 0.5 }, Prior::PAPER),
+            ];
             let mut f = OnlineFusion::new(&schemes, 30, clamp);
             let mut alone = EvidenceGrid::new(Rule::Bayes { prior: 0.5 }, 30, clamp);
             for (cells, p) in &updates {

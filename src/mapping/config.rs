@@ -1,10 +1,10 @@
 //! The settings of one mapping run: the `map` command's flags and the map
 //! keys of the experiment configs.
 
-use crate::robot::khepera::ir::IrProfile;
 use super::frontier::FrontierConfig;
-use crate::robot::khepera::sim::ExploreConfig;
 use crate::fusion::Clamp;
+use crate::robot::khepera::ir::IrProfile;
+use crate::robot::khepera::sim::ExploreConfig;
 use crate::support::error::{Error, Result};
 use crate::world::arena::Arena;
 use crate::world::grid::GridSpec;

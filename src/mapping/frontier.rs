@@ -97,7 +97,10 @@ impl FrontierConfig {
             if v.is_finite() && (0.0..=10.0).contains(&v) {
                 Ok(())
             } else {
-                Err(Error::field(field, format!("must be in [0, 10] m, got {v}")))
+                Err(Error::field(
+                    field,
+                    format!("must be in [0, 10] m, got {v}"),
+                ))
             }
         };
         metres("reach_m", self.reach_m)?;
@@ -209,7 +212,8 @@ impl FrontierExplorer {
         if let Some(wheels) = self.recover(it, pose) {
             return wheels;
         }
-        let timed_out = self.goal.is_some() && it.saturating_sub(self.goal_since) > self.config.goal_timeout;
+        let timed_out =
+            self.goal.is_some() && it.saturating_sub(self.goal_since) > self.config.goal_timeout;
         if timed_out {
             if let Some(g) = self.goal.take() {
                 self.blacklist.push(g);
@@ -256,7 +260,8 @@ impl FrontierExplorer {
             return None;
         }
         if it.saturating_sub(self.progress.1) >= self.config.stuck_after {
-            let stuck = self.follower.is_some() && (here - self.progress.0).norm() < self.config.stuck_m;
+            let stuck =
+                self.follower.is_some() && (here - self.progress.0).norm() < self.config.stuck_m;
             self.progress = (here, it);
             if stuck {
                 self.backing_up = Some((here, it));
@@ -306,7 +311,10 @@ impl FrontierExplorer {
         let goal = spec.center(goal_cell.0, goal_cell.1);
         match reach.route_to(goal_cell) {
             Some(cells) => {
-                if self.goal.is_none_or(|g| (g - goal).norm() > self.config.reach_m) {
+                if self
+                    .goal
+                    .is_none_or(|g| (g - goal).norm() > self.config.reach_m)
+                {
                     self.goal_since = it;
                 }
                 self.goal = Some(goal);
@@ -333,12 +341,19 @@ impl FrontierExplorer {
         let (c0, r0, c1, r1) = self.bounds.map_or((rc, rr, rc, rr), |(c0, r0, c1, r1)| {
             (c0.min(rc), r0.min(rr), c1.max(rc), r1.max(rr))
         });
-        let margin = (self.config.costmap.inflation_radius_m.max(self.config.costmap.inscribed_m())
+        let margin = (self
+            .config
+            .costmap
+            .inflation_radius_m
+            .max(self.config.costmap.inscribed_m())
             / spec.resolution)
             .ceil() as usize
             + 2;
         let (c0, r0) = (c0.saturating_sub(margin), r0.saturating_sub(margin));
-        let (c1, r1) = ((c1 + margin).min(spec.width - 1), (r1 + margin).min(spec.height - 1));
+        let (c1, r1) = (
+            (c1 + margin).min(spec.width - 1),
+            (r1 + margin).min(spec.height - 1),
+        );
         let sub = GridSpec {
             width: c1 - c0 + 1,
             height: r1 - r0 + 1,
@@ -512,7 +527,10 @@ mod tests {
         assert!(l != 0.0 || r != 0.0, "moves");
         let goal = e.goal.unwrap();
         // within reach_m (3 cm) of the frontier at x = 0.0975, past the start
-        assert!(goal.x > 0.0975 - 0.03 - 1e-9, "toward the unknown half: {goal:?}");
+        assert!(
+            goal.x > 0.0975 - 0.03 - 1e-9,
+            "toward the unknown half: {goal:?}"
+        );
         // everything observed: nothing left to explore
         let all: Vec<usize> = (0..s.len()).collect();
         e.observe(&all, &vec![0.05; all.len()]);
@@ -523,6 +541,10 @@ mod tests {
             replan_every: 0,
             ..FrontierConfig::default()
         };
-        assert!(bad.validate().unwrap_err().to_string().contains("replan_every"));
+        assert!(bad
+            .validate()
+            .unwrap_err()
+            .to_string()
+            .contains("replan_every"));
     }
 }

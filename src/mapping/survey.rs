@@ -175,6 +175,9 @@ mod tests {
         assert!(touched > 500, "{touched}");
         let (_, again) = run_once();
         assert_eq!(map.data, again.data, "same seed, same map");
-        assert!(!arena.disc_collides(run.true_path[199].position(), crate::robot::khepera::BODY_RADIUS));
+        assert!(!arena.disc_collides(
+            run.true_path[199].position(),
+            crate::robot::khepera::BODY_RADIUS
+        ));
     }
 }

@@ -17,8 +17,8 @@
 //! centre in the robot frame, bearing in (−π, π], 0 straight ahead). Every
 //! input lies in [−1, 1].
 
-use crate::world::geometry::Vec2;
 use crate::robot::khepera::{IrReading, IR_MAX, N_SENSORS};
+use crate::world::geometry::Vec2;
 use serde::{Deserialize, Serialize};
 
 /// Number of position features of a cell.

@@ -3,12 +3,11 @@
 //! (step,block_mse). Loading is [`super::inference::InverseSensorModel::load`].
 
 use super::metadata::{ModelMetadata, CURVE_CSV, METADATA_FILE, MODEL_FILE};
-use burn::module::Module;
 use super::outcome::TrainOutcome;
 use crate::support::error::{Error, Result};
 use crate::support::io;
+use burn::module::Module;
 use std::path::Path;
-
 
 /// Writes a model folder: `model.bpk` (burn), `curve.csv` and, last,
 /// `metadata.json` (so a folder with metadata is complete). Every file is

@@ -3,15 +3,15 @@
 //! call, paper Sec. 4), computed by the fast path ([`super::plain`]); the
 //! burn network stays available as the reference.
 
-use super::plain::{PlainModel, PlainNet};
 use super::features::{LocalMapSpec, N_INPUTS};
-use super::network::{inference_device, InverseSensorNet};
 use super::metadata::METADATA_OLDEST;
+use super::network::{inference_device, InverseSensorNet};
+use super::plain::{PlainModel, PlainNet};
 use super::{ModelMetadata, METADATA_FILE, METADATA_VERSION};
-use crate::support::error::{Error, Result};
-use crate::world::geometry::Vec2;
-use crate::support::io;
 use crate::robot::khepera::{IrReading, IR_MAX, N_SENSORS};
+use crate::support::error::{Error, Result};
+use crate::support::io;
+use crate::world::geometry::Vec2;
 use burn::module::Module;
 use burn::store::ModuleRecord;
 use burn::tensor::Bytes;
@@ -51,8 +51,7 @@ impl InverseSensorModel {
         } else {
             METADATA_VERSION
         };
-        io::check_version(&meta_path, found, version)
-        .map_err(|e| match e {
+        io::check_version(&meta_path, found, version).map_err(|e| match e {
             Error::Format { path, message } => Error::Format {
                 path,
                 message: format!(
@@ -81,7 +80,11 @@ impl InverseSensorModel {
             ));
         }
         if metadata.layout_sha256
-            != super::metadata::layout_sha256(&model_hash, &metadata.layout, &metadata.hidden_layers)
+            != super::metadata::layout_sha256(
+                &model_hash,
+                &metadata.layout,
+                &metadata.hidden_layers,
+            )
         {
             return Err(Error::format(
                 &meta_path,

@@ -19,8 +19,8 @@ use super::features::{
     position_features, reading_features, InputScaling, LocalMapSpec, N_INPUTS, N_POSITION,
 };
 use super::network::InverseSensorNet;
-use crate::world::geometry::Vec2;
 use crate::robot::khepera::{IrReading, N_SENSORS};
+use crate::world::geometry::Vec2;
 
 /// Cells per chunk of the forward pass.
 pub const CHUNK: usize = 64;

@@ -12,22 +12,21 @@
 
 #![allow(deprecated)] // burn 0.22 deprecates the NdArray device, the backend this crate enables.
 
-use super::plain::PlainNet;
 use super::features::N_INPUTS;
 use super::network::{training_device, InverseSensorNet};
-use super::samples::{block_mse, held_out_report, split, Samples};
 use super::outcome::{DatasetInfo, TrainOutcome};
+use super::plain::PlainNet;
+use super::samples::{block_mse, held_out_report, split, Samples};
 use super::settings::{ReferenceConfig, REFERENCE_BLOCK};
-use crate::world::arena::Arena;
 use crate::data::dataset::Dataset;
 use crate::support::error::{Error, Result};
 use crate::support::progress::Progress;
 use crate::support::rng::{rng_for, stream};
+use crate::world::arena::Arena;
 use burn::lr_scheduler::cosine::CosineAnnealingLrSchedulerConfig;
 use burn::optim::{AdamConfig, GradientsParams};
 use burn::prelude::*;
 use std::time::Instant;
-
 
 /// Trains the reference network on `dataset` (`arenas`: one per arena of
 /// the manifest), reporting steps to `progress`. The curve's x is samples

@@ -7,15 +7,15 @@
 //! points), and the block MSE of the paper's stopping criterion.
 
 use super::evaluate::Evaluator;
-use super::plain::{PlainModel, PlainNet};
 use super::features::{position_features, reading_features, InputScaling, LocalMapSpec, N_INPUTS};
+use super::plain::{PlainModel, PlainNet};
 use super::ModelMetadata;
-use crate::world::arena::Arena;
 use crate::data::dataset::Dataset;
-use crate::support::error::{Error, Result};
-use crate::world::geometry::Vec2;
 use crate::robot::khepera::{BODY_RADIUS, N_SENSORS};
+use crate::support::error::{Error, Result};
 use crate::support::rng::{rng_for, stream};
+use crate::world::arena::Arena;
+use crate::world::geometry::Vec2;
 use rand::seq::SliceRandom;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
@@ -240,7 +240,10 @@ pub struct SweepEvaluation {
 /// readings, its true local map the row's geometry ([`crate::calibration::target::Scene`]:
 /// a cell is occupied when its centre lies inside the wall slab or the
 /// cylinder), over the cells of the model's local map.
-pub fn evaluate_sweeps(model: &PlainModel, rows: &[crate::calibration::sweep::SweepRow]) -> SweepEvaluation {
+pub fn evaluate_sweeps(
+    model: &PlainModel,
+    rows: &[crate::calibration::sweep::SweepRow],
+) -> SweepEvaluation {
     let cells = model.spec.cells();
     let positions = model.positions(&cells);
     let mut overall = Evaluator::new(&cells, BODY_RADIUS);

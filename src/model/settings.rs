@@ -118,7 +118,11 @@ impl TrainConfig {
         if self.block == 0 {
             return bad("block", "must be at least 1", "0".into());
         }
-        crate::support::limits::current().check(crate::support::limits::Quantity::Block, "`block`", self.block)?;
+        crate::support::limits::current().check(
+            crate::support::limits::Quantity::Block,
+            "`block`",
+            self.block,
+        )?;
         if !(self.target_mse.is_finite() && self.target_mse >= 0.0) {
             return bad("target_mse", "must be ≥ 0", self.target_mse.to_string());
         }

@@ -18,17 +18,17 @@
 
 #![allow(deprecated)] // burn 0.22 deprecates the NdArray device, the backend this crate enables.
 
-use super::plain::PlainNet;
 use super::features::N_INPUTS;
 use super::network::{training_device, InverseSensorNet};
-use super::samples::{block_mse, held_out_report, split, Samples};
 use super::outcome::{DatasetInfo, TrainOutcome};
+use super::plain::PlainNet;
+use super::samples::{block_mse, held_out_report, split, Samples};
 use super::settings::TrainConfig;
-use crate::world::arena::Arena;
 use crate::data::dataset::Dataset;
 use crate::support::error::{Error, Result};
 use crate::support::progress::Progress;
 use crate::support::rng::{rng_for, stream};
+use crate::world::arena::Arena;
 use burn::optim::momentum::MomentumConfig;
 use burn::optim::{GradientsParams, SgdConfig};
 use burn::prelude::*;

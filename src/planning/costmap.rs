@@ -174,7 +174,9 @@ impl Costmap {
             .map(|i| !unknown[i] && map.data[i] > cfg.occupied_thresh)
             .collect();
         let uncertain = |i: usize| !lethal[i] && map.data[i] > cfg.free_thresh;
-        let unknown: Vec<bool> = (0..spec.len()).map(|i| unknown[i] || uncertain(i)).collect();
+        let unknown: Vec<bool> = (0..spec.len())
+            .map(|i| unknown[i] || uncertain(i))
+            .collect();
         let sources: Vec<bool> = if cfg.inflate_unknown {
             (0..spec.len()).map(|i| lethal[i] || unknown[i]).collect()
         } else {
@@ -222,7 +224,11 @@ impl Costmap {
     /// A cheapest route from `start` to `goal` (cells, row 0 at the bottom),
     /// or `None` when the goal cannot be reached. Errors for a cell off the
     /// map.
-    pub fn plan(&self, start: (usize, usize), goal: (usize, usize)) -> Result<Option<Vec<(usize, usize)>>> {
+    pub fn plan(
+        &self,
+        start: (usize, usize),
+        goal: (usize, usize),
+    ) -> Result<Option<Vec<(usize, usize)>>> {
         self.check_cell("start", start)?;
         self.check_cell("goal", goal)?;
         let reach = self.search(start, Some(goal));
@@ -452,11 +458,13 @@ mod tests {
         // 6 cells = 30 mm ≤ 32.5 mm: inscribed; 7 cells = 35 mm: inflated
         assert_eq!(*cm.cost.get(26, 10), INSCRIBED);
         let c7 = *cm.cost.get(27, 10);
-        let want = (252.0 * (-60.0f64 * (0.035 - 0.0325)).exp()).round() as u8;
+        let want =
+            (252.0 * (-cfg.cost_scaling_factor * (0.035 - cfg.inscribed_m())).exp()).round() as u8;
         assert_eq!(c7, want);
         assert!(c7 < INSCRIBED && c7 > *cm.cost.get(30, 10));
-        // beyond the inflation radius (80 mm = 16 cells): free
-        assert_eq!(*cm.cost.get(37, 10), 0);
+        // within the inflation radius (87.5 mm: 17 cells) inflated, beyond it free
+        assert!(*cm.cost.get(37, 10) > 0);
+        assert_eq!(*cm.cost.get(38, 10), 0);
         let allowed = Costmap::new(
             &map,
             &unknown,
@@ -495,11 +503,16 @@ mod tests {
         }
         let cm = Costmap::new(&map, &unknown, &CostmapConfig::default());
         assert_eq!(cm.plan((5, 5), (55, 5)).unwrap(), None);
+        // (unknown cells not inflated: the gap is 50 mm from the wall's end)
         let cfg = CostmapConfig {
             allow_unknown: true,
+            inflate_unknown: false,
             ..CostmapConfig::default()
         };
-        assert!(Costmap::new(&map, &unknown, &cfg).plan((5, 5), (55, 5)).unwrap().is_some());
+        assert!(Costmap::new(&map, &unknown, &cfg)
+            .plan((5, 5), (55, 5))
+            .unwrap()
+            .is_some());
         assert!(cm.plan((5, 5), (60, 5)).is_err());
     }
 
@@ -533,11 +546,26 @@ mod tests {
         let ok = CostmapConfig::default();
         assert!(ok.validate().is_ok());
         for bad in [
-            CostmapConfig { robot_radius_m: 0.0, ..ok },
-            CostmapConfig { robot_radius_m: f64::NAN, ..ok },
-            CostmapConfig { occupied_thresh: 1.0, ..ok },
-            CostmapConfig { unknown_cost: 253, ..ok },
-            CostmapConfig { cost_weight: -1.0, ..ok },
+            CostmapConfig {
+                robot_radius_m: 0.0,
+                ..ok
+            },
+            CostmapConfig {
+                robot_radius_m: f64::NAN,
+                ..ok
+            },
+            CostmapConfig {
+                occupied_thresh: 1.0,
+                ..ok
+            },
+            CostmapConfig {
+                unknown_cost: 253,
+                ..ok
+            },
+            CostmapConfig {
+                cost_weight: -1.0,
+                ..ok
+            },
         ] {
             assert!(bad.validate().is_err(), "{bad:?}");
         }

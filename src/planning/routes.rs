@@ -21,6 +21,9 @@ pub struct Pair {
     pub goal: [f64; 2],
 }
 
+/// A route as its cells (column, row), start first.
+pub type Route = Vec<(usize, usize)>;
+
 /// A planner and its settings.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Planner {
@@ -82,7 +85,7 @@ pub fn plan_routes(
     pairs: &[Pair],
     planner: &Planner,
     source: &str,
-) -> Result<Vec<Option<Vec<(usize, usize)>>>> {
+) -> Result<Vec<Option<Route>>> {
     let cell = |p: [f64; 2]| {
         map.spec.cell_of(Vec2::new(p[0], p[1])).ok_or_else(|| {
             Error::invalid(format!(

@@ -1,9 +1,9 @@
 //! `irmodel plot arena`: the arena, its obstacles and the training points.
 
 use super::{font, render_png, Canvas, PALETTE};
+use crate::robot::khepera::BODY_RADIUS;
 use crate::world::arena::{Arena, Shape};
 use crate::world::geometry::Vec2;
-use crate::robot::khepera::BODY_RADIUS;
 use plotters::prelude::*;
 use std::path::Path;
 

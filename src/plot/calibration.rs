@@ -5,12 +5,14 @@
 //! whose measured reading there is nearest 800, 400 and 100.
 
 use super::{font, render_png, Canvas, PALETTE};
-use crate::calibration::assess::{best_bearing, by_target, measured_curve, model_curve, model_reading};
-use crate::world::geometry::wrap_angle;
+use crate::calibration::assess::{
+    best_bearing, by_target, measured_curve, model_curve, model_reading,
+};
+use crate::calibration::sweep::SweepRow;
 use crate::robot::khepera::ir::IrSensors;
 use crate::robot::khepera::profile::IrProfile;
 use crate::robot::khepera::N_SENSORS;
-use crate::calibration::sweep::SweepRow;
+use crate::world::geometry::wrap_angle;
 use plotters::prelude::*;
 use std::path::Path;
 

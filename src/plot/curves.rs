@@ -63,7 +63,8 @@ fn panel(area: &Canvas, curves: &[&Curve], caption: &str, axes: Axes<'_>) -> Dra
         .x_label_area_size(35)
         .y_label_area_size(50);
     if axes.log_x {
-        let mut c = builder.build_cartesian_2d((lo * 0.8..hi * 1.25).log_scale(), axes.y.0..axes.y.1)?;
+        let mut c =
+            builder.build_cartesian_2d((lo * 0.8..hi * 1.25).log_scale(), axes.y.0..axes.y.1)?;
         c.configure_mesh()
             .x_desc("sensing iterations (log)")
             .y_desc(axes.y_desc)
@@ -82,7 +83,11 @@ fn panel(area: &Canvas, curves: &[&Curve], caption: &str, axes: Axes<'_>) -> Dra
 }
 
 fn series<'a, X>(
-    c: &mut ChartContext<'a, BitMapBackend<'a>, Cartesian2d<X, plotters::coord::types::RangedCoordf64>>,
+    c: &mut ChartContext<
+        'a,
+        BitMapBackend<'a>,
+        Cartesian2d<X, plotters::coord::types::RangedCoordf64>,
+    >,
     curves: &[&Curve],
 ) -> DrawResult
 where
@@ -106,9 +111,12 @@ where
             .filter(|p| p.1.is_finite())
             .map(|p| (p.0, p.1))
             .collect();
-        c.draw_series(cv.points.iter().filter(|p| p.1.is_finite()).map(|&(x, m, h)| {
-            PathElement::new(vec![(x, m - h), (x, m + h)], color.mix(0.4))
-        }))?;
+        c.draw_series(
+            cv.points
+                .iter()
+                .filter(|p| p.1.is_finite())
+                .map(|&(x, m, h)| PathElement::new(vec![(x, m - h), (x, m + h)], color.mix(0.4))),
+        )?;
         let style = ShapeStyle::from(color).stroke_width(2);
         let series = if dashed {
             c.draw_series(DashedLineSeries::new(pts.clone(), 6, 4, style))?

@@ -6,9 +6,9 @@
 
 use super::local_maps::{draw_disc, grid_png};
 use super::{draw_legend, xy_chart, Canvas, DrawResult, PALETTE};
+use crate::model::{LocalMapSpec, Report};
 use crate::support::error::Result;
 use crate::world::geometry::Vec2;
-use crate::model::{LocalMapSpec, Report};
 use plotters::prelude::*;
 use std::path::Path;
 

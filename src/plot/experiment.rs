@@ -7,7 +7,11 @@ use std::path::Path;
 
 /// Writes the length-vs-safety scatter of `pts`: (method, Σ Len, Σ α_d),
 /// one point per map.
-pub fn plot_length_vs_safety(pts: &[(&str, f64, f64)], title: &str, path: &Path) -> crate::Result<()> {
+pub fn plot_length_vs_safety(
+    pts: &[(&str, f64, f64)],
+    title: &str,
+    path: &Path,
+) -> crate::Result<()> {
     let mut methods: Vec<&str> = Vec::new();
     for (m, _, _) in pts {
         if !methods.contains(m) {

@@ -5,11 +5,11 @@
 //! the robot centre; white = free, black = occupied.
 
 use super::{font, grey, render_png, Canvas, DrawResult};
-use crate::world::arena::Arena;
-use crate::support::error::{Error, Result};
-use crate::world::geometry::Vec2;
-use crate::robot::khepera::{IrReading, Pose, BODY_RADIUS};
 use crate::model::{InverseSensorModel, LocalMapSpec};
+use crate::robot::khepera::{IrReading, Pose, BODY_RADIUS};
+use crate::support::error::{Error, Result};
+use crate::world::arena::Arena;
+use crate::world::geometry::Vec2;
 use plotters::prelude::*;
 use std::path::Path;
 

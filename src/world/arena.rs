@@ -288,7 +288,10 @@ mod tests {
         let c = a.segment_clearance(Vec2::new(0.2, 0.65), Vec2::new(0.8, 0.65));
         assert!((c - 0.05).abs() < 1e-12, "{c}");
         // one through it touches it; one along the top wall clears it by 0.02
-        assert_eq!(a.segment_clearance(Vec2::new(0.2, 0.5), Vec2::new(0.8, 0.5)), 0.0);
+        assert_eq!(
+            a.segment_clearance(Vec2::new(0.2, 0.5), Vec2::new(0.8, 0.5)),
+            0.0
+        );
         let top = a.segment_clearance(Vec2::new(0.1, 0.98), Vec2::new(0.2, 0.98));
         assert!((top - 0.02).abs() < 1e-12, "{top}");
         assert!(!a.disc_collides(Vec2::new(0.5, 0.65), 0.0275));

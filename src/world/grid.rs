@@ -136,5 +136,4 @@ mod tests {
         assert!((c.x + 0.25).abs() < 1e-12 && (c.y - 3.25).abs() < 1e-12);
         assert_eq!(s.image_row(0), 2);
     }
-
 }

@@ -56,7 +56,10 @@ impl FollowConfig {
             ("goal_tolerance_m", self.goal_tolerance_m, 1.0),
         ] {
             if !(v.is_finite() && v > 0.0 && v <= hi) {
-                return Err(Error::field(field, format!("must be in (0, {hi}], got {v}")));
+                return Err(Error::field(
+                    field,
+                    format!("must be in (0, {hi}], got {v}"),
+                ));
             }
         }
         if !(1..=100).contains(&self.control_substeps) {
@@ -131,7 +134,9 @@ impl Follower {
             return Command::Wheels(-w, w);
         }
         // Slow down on the last lookahead before the goal.
-        let v = v.min(v * (goal - here).norm() / self.config.lookahead_m).max(v * 0.2);
+        let v = v
+            .min(v * (goal - here).norm() / self.config.lookahead_m)
+            .max(v * 0.2);
         let kappa = 2.0 * alpha.sin() / to.norm().max(1e-6);
         let d = v * kappa * WHEEL_BASE / 2.0;
         Command::Wheels(v - d, v + d)
@@ -156,7 +161,10 @@ impl Follower {
         }
         self.segment = best.1;
         // Walk the lookahead from the projection onto that segment.
-        let (a, b) = (self.waypoints[self.segment], self.waypoints[self.segment + 1]);
+        let (a, b) = (
+            self.waypoints[self.segment],
+            self.waypoints[self.segment + 1],
+        );
         let e = b - a;
         let len2 = e.dot(e);
         let t = if len2 > 0.0 {

@@ -23,8 +23,8 @@
 pub use super::profile::IrProfile;
 use super::{IrReading, Pose, BODY_RADIUS, IR_MAX, N_SENSORS, SENSOR_LAYOUT_DEG};
 use crate::world::arena::Arena;
-use crate::world::ray_cast::Hit;
 use crate::world::geometry::Vec2;
+use crate::world::ray_cast::Hit;
 use rand::Rng;
 use rand_distr::{Distribution, Normal};
 

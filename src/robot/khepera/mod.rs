@@ -11,10 +11,10 @@
 //! [`follow`] (pure pursuit along a route) → [`sim`] (the exploring robot).
 
 pub mod braitenberg;
-pub mod ir_columns;
 pub mod drive;
 pub mod follow;
 pub mod ir;
+pub mod ir_columns;
 pub mod profile;
 pub mod sim;
 

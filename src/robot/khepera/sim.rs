@@ -6,8 +6,8 @@ use super::braitenberg::{Avoidance, Braitenberg};
 use super::drive::{DeadReckoning, DifferentialDrive, Ticks};
 use super::ir::IrSensors;
 use super::{IrReading, Pose, BODY_RADIUS};
-use crate::world::arena::Arena;
 use crate::support::error::{Error, Result};
+use crate::world::arena::Arena;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 

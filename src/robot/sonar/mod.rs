@@ -30,10 +30,10 @@ pub mod model;
 
 pub use model::{CellEvidence, ModelConfig, Reading, SensorModel};
 
-use crate::world::arena::Arena;
-use crate::support::error::{Error, Result};
-use crate::world::geometry::Vec2;
 use crate::robot::khepera::Pose;
+use crate::support::error::{Error, Result};
+use crate::world::arena::Arena;
+use crate::world::geometry::Vec2;
 use rand::Rng;
 use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
