@@ -4,9 +4,9 @@
 //! comparison; then the same map made mostly free (most μ near 0.05).
 
 use criterion::{criterion_group, criterion_main, Criterion};
+use irmodel::planning::astar::{astar, dijkstra_with, Connectivity, PlanOptions};
 use irmodel::world::geometry::Vec2;
 use irmodel::world::grid::{Grid, GridSpec, ProbabilityGrid};
-use irmodel::planning::astar::{astar, dijkstra_with, Connectivity, PlanOptions};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use std::hint::black_box;

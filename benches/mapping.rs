@@ -3,18 +3,18 @@
 //! survey into a map, and a whole default 1000-iteration map.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use irmodel::world::arena::Arena;
 use irmodel::data::dataset::Dataset;
 use irmodel::data::generate::DatasetConfig;
 use irmodel::fusion::Rule;
-use irmodel::robot::khepera::ir::IrSensors;
-use irmodel::robot::khepera::sim::rng_for;
-use irmodel::robot::khepera::Pose;
 use irmodel::fusion::{EvidenceGrid, Prior};
 use irmodel::mapping::config::MapConfig;
 use irmodel::mapping::explore::explore;
 use irmodel::mapping::survey::survey_online;
 use irmodel::model::{train, InverseSensorModel, TrainConfig};
+use irmodel::robot::khepera::ir::IrSensors;
+use irmodel::robot::khepera::sim::rng_for;
+use irmodel::robot::khepera::Pose;
+use irmodel::world::arena::Arena;
 use std::hint::black_box;
 
 /// A model trained with a small budget (timing does not depend on the weights).
@@ -63,10 +63,14 @@ fn benches(c: &mut Criterion) {
     g.sample_size(20);
     g.throughput(Throughput::Elements(100));
     g.bench_function("sensing iterations with the network", |b| {
-        b.iter(|| black_box(explore(&arena, &model, &cfg, |_, s| {
-            black_box(s.p.len());
+        b.iter(|| {
+            black_box(
+                explore(&arena, &model, &cfg, |_, s| {
+                    black_box(s.p.len());
+                })
+                .unwrap(),
+            )
         })
-        .unwrap()))
     });
     // The local maps of a default run, kept, then fused by each rule.
     let mut local_maps: Vec<(Vec<usize>, Vec<f64>)> = Vec::new();
@@ -98,7 +102,17 @@ fn benches(c: &mut Criterion) {
     g.bench_function("default 1000-iteration j5 map", |b| {
         b.iter(|| {
             let cfg = MapConfig::default();
-            black_box(survey_online(&arena, &model, &cfg, &[(Rule::J5, Prior::PAPER)], true, |_, _| {}).unwrap())
+            black_box(
+                survey_online(
+                    &arena,
+                    &model,
+                    &cfg,
+                    &[(Rule::J5, Prior::PAPER)],
+                    true,
+                    |_, _| {},
+                )
+                .unwrap(),
+            )
         })
     });
     g.finish();

@@ -6,12 +6,12 @@
 //! beside burn's batched forward pass on the same cells.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use irmodel::world::arena::Arena;
 use irmodel::data::dataset::Dataset;
 use irmodel::data::generate::DatasetConfig;
-use irmodel::robot::khepera::ir::IrSensors;
 use irmodel::model::network::{inference_device, predict_rows};
 use irmodel::model::{self, features, InverseSensorModel, LocalMapSpec, TrainConfig};
+use irmodel::robot::khepera::ir::IrSensors;
+use irmodel::world::arena::Arena;
 use std::hint::black_box;
 
 /// The same allocator as the `irmodel` binary (burn allocates on every op).

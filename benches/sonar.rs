@@ -9,12 +9,12 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use irmodel::world::arena::Arena;
 use irmodel::fusion::dempster::DempsterGrid;
 use irmodel::fusion::fuzzy::{FuzzyGrid, FuzzyUnion};
 use irmodel::fusion::{EvidenceGrid, Rule};
 use irmodel::robot::khepera::sim::rng_for;
 use irmodel::robot::sonar::{random_pose, ModelConfig, SensorModel, SonarConfig, SonarRing};
+use irmodel::world::arena::Arena;
 
 fn bench(c: &mut Criterion) {
     let arena = Arena::load("lab-15x20").unwrap();

@@ -48,7 +48,7 @@ pub struct SweepArgs {
     /// Config file (TOML; every key optional, defaults as in experiments/<name>.toml).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Number of seeds (1..=N) [default: 5 for table2 and regimes, 10 for frontier].
+    /// Number of seeds (1..=N) [default: 10 for frontier and navigation, 5 for the others].
     #[arg(long)]
     pub seeds: Option<usize>,
     /// Output folder [default: experiments/results/<name>; with --shard I/N:

@@ -329,6 +329,11 @@ fn markdown(
             markdown_table(&headers, &diffs),
         ));
             s.push_str(&verdicts(&at, &base));
+            s.push_str(&format!(
+                "\n### Routes judged in the true arena and driven (per {} pairs)\n\n{}",
+                config.pairs.count,
+                super::report::routes_table(&at)
+            ));
         }
         if priors(&all).len() > 1 {
             let mut view = VIEW.to_vec();

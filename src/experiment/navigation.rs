@@ -449,7 +449,7 @@ fn markdown(
          prior on the same readings and planned on at iterations {:?}; {} start/goal pairs; seeds {:?}. \
          Every route is judged in the true arena: **found**; **collide** (the robot's disc, radius {} m, \
          swept along the route's polyline overlaps a true obstacle, exact geometry); **length ratio** \
-         (against the oracle's shortest safe route); **min clearance** (m, between the swept disc and a \
+         (against the oracle's shortest safe route); **min clearance** (m, the median over a map's routes of the smallest gap between the swept disc and a \
          true surface). Every found route is then **driven** closed-loop by the simulated Khepera (its \
          follower, odometry and sensor noise, re-calibrated as in the mapping run, no re-planning): \
          **arrived** = its true centre within {} m of the goal without touching an obstacle, before \
