@@ -1131,3 +1131,54 @@ fn sweeps_give_the_same_bytes_on_1_or_n_threads_and_sharded_then_merged() {
     );
     assert!(e.contains("shard"), "{e}");
 }
+
+#[test]
+fn stdout_ends_quietly_on_a_closed_pipe_and_fails_cleanly_on_a_full_disk() {
+    use std::process::Stdio;
+    let tmp = tempfile::tempdir().unwrap();
+    // 20 000 poses print about 600 KB, far more than a pipe holds, so the
+    // reader closing early is certain to break the pipe mid-output.
+    let mut poses = String::from("x,y,theta_deg\n");
+    for k in 0..20_000 {
+        poses.push_str(&format!("0.1,0.1,{}\n", k % 360));
+    }
+    std::fs::write(tmp.path().join("many.csv"), poses).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_irmodel"))
+        .args([
+            "sense",
+            "--arena",
+            "l-obstacle",
+            "--poses",
+            "many.csv",
+            "--no-noise",
+        ])
+        .current_dir(tmp.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "a closed pipe is not an error: {err}");
+    assert!(err.trim().is_empty(), "quietly: {err}");
+    // A full disk is a one-line error with a non-zero exit.
+    if Path::new("/dev/full").exists() {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_irmodel"))
+            .args(["fuse", "--rule", "bayes", "0.6", "0.7"])
+            .stdout(full)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success());
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+        assert!(
+            err.contains("standard output") && !err.contains("panicked"),
+            "{err}"
+        );
+    }
+}

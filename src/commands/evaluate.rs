@@ -248,9 +248,12 @@ pub fn run(a: &EvaluateArgs) -> Result<()> {
         if let (Value::Object(map), Some(r)) = (&mut v, &reference) {
             map.insert("reference".into(), to_json(r, &truth));
         }
-        println!("{}", serde_json::to_string_pretty(&v).unwrap_or_default());
+        super::stdout(&format!(
+            "{}\n",
+            serde_json::to_string_pretty(&v).unwrap_or_default()
+        ))?;
     } else {
-        print!("{}", text(&all, &truth));
+        super::stdout(&text(&all, &truth))?;
     }
     if let Some(r) = &reference {
         if let (Scope::Dataset(Subset::HeldOut { .. }), Scope::Dataset(Subset::HeldOut { .. })) =

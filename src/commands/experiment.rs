@@ -110,7 +110,7 @@ fn table1(a: &RunArgs) -> Result<()> {
         &serde_json::json!({ "seconds_total": secs, "seeds": seeds.len() }),
     )?;
     staged.commit()?;
-    print!("{}", report.markdown);
+    super::stdout(&report.markdown)?;
     eprintln!(
         "table1: {} seed(s) in {secs:.1} s; wrote {}",
         seeds.len(),

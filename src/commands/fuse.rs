@@ -32,8 +32,10 @@ pub fn run(a: &FuseArgs) -> Result<()> {
             )));
         }
     }
-    println!("{}", fuse_report(&a.rule, &a.inputs, a.prior, a.json)?);
-    Ok(())
+    super::stdout(&format!(
+        "{}\n",
+        fuse_report(&a.rule, &a.inputs, a.prior, a.json)?
+    ))
 }
 
 /// One-line JSON report of a fusion.

@@ -56,6 +56,6 @@ pub fn run(a: &LocalMapArgs) -> Result<()> {
         crate::plot::local_maps::plot_predicted_local_maps(&model.spec(), &cells, &labelled, path)?;
         wrote(path);
     }
-    print!("{}", local_maps_csv(&cells, &maps));
+    super::stdout(&local_maps_csv(&cells, &maps))?;
     Ok(())
 }

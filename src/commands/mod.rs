@@ -164,6 +164,22 @@ pub fn setup() -> Result<()> {
     Ok(())
 }
 
+/// Writes `text` to standard output, the one path every command prints
+/// its result through: a reader that went away (a broken pipe, as in
+/// `irmodel sense … | head -1`) ends the output quietly; any other write
+/// error (a full disk, `> /dev/full`) is a one-line error.
+pub fn stdout(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    match out.write_all(text.as_bytes()).and_then(|()| out.flush()) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(crate::support::error::Error::invalid(format!(
+            "cannot write to standard output: {e}"
+        ))),
+    }
+}
+
 /// Writes `timing.json` (wall-clock figures, kept apart so that every other
 /// output of a run is byte-identical across reruns).
 pub fn write_timing(dir: &Path, timing: &serde_json::Value) -> Result<()> {

@@ -179,6 +179,6 @@ pub fn run(a: &PlanArgs) -> Result<()> {
             .into();
         out["waypoints"] = waypoints.into();
     }
-    println!("{out}");
+    super::stdout(&format!("{out}\n"))?;
     Ok(())
 }

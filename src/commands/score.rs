@@ -26,6 +26,6 @@ pub fn run(a: &ScoreArgs) -> Result<()> {
     let report = crate::evaluation::metrics::score_with_reference(&map.grid, &ideal)?;
     let json = serde_json::to_string_pretty(&report)
         .map_err(|e| Error::invalid(format!("cannot encode the scores: {e}")))?;
-    println!("{json}");
+    super::stdout(&format!("{json}\n"))?;
     Ok(())
 }

@@ -80,6 +80,6 @@ pub fn run(a: &SenseArgs) -> Result<()> {
         out.push_str(&line.join(" "));
         out.push('\n');
     }
-    print!("{out}");
+    super::stdout(&out)?;
     Ok(())
 }

@@ -156,12 +156,12 @@ fn check(a: &CheckArgs) -> Result<()> {
     for f in &a.sweeps {
         rows.extend(crate::calibration::sweep::load(f)?);
     }
-    print!(
+    super::stdout(&format!(
         "profile {} (sha256 {})\n{}",
         a.profile,
         profile.hash(),
         describe(&assess(&profile, &rows))
-    );
+    ))?;
     Ok(())
 }
 
