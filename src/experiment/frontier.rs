@@ -11,8 +11,8 @@
 use super::engine::{Axes, Keep, Settings};
 use super::pairs::PairsConfig;
 use super::report::{
-    format_ci, headers, markdown_table, marked_ci, methods, paired, prior_differences, prior_text,
-    priors, values_of, with_prior, PRIOR_NOTE,
+    first_seen, format_ci, headers, markdown_table, marked_ci, methods, paired, prior_differences,
+    prior_text, priors, values_of, with_prior, PRIOR_NOTE,
 };
 use super::row::{rows_csv, Key, Metric, ResultRow, UnitRow};
 use crate::evaluation::drive::DriveConfig;
@@ -179,14 +179,7 @@ fn at_lambda(rows: &[UnitRow], planner: &str, lambda: f64) -> Vec<ResultRow> {
 /// The (planner, λ) groups of the rows, in first-seen order: the paper
 /// planner once per λ, the costmap planner once.
 fn route_groups(rows: &[UnitRow]) -> Vec<(&str, f64)> {
-    let mut out: Vec<(&str, f64)> = Vec::new();
-    for r in rows {
-        let key = (r.row.planner.as_str(), r.base_cost);
-        if !out.contains(&key) {
-            out.push(key);
-        }
-    }
-    out
+    first_seen(rows.iter().map(|r| (r.row.planner.as_str(), r.base_cost)))
 }
 
 /// A group's heading: its λ for the paper planner, else the planner.

@@ -11,7 +11,9 @@
 
 use super::engine::{Axes, Keep, Settings};
 use super::pairs::PairsConfig;
-use super::report::{format_ci, markdown_table, marked_ci, prior_text, PRIOR_NOTE};
+use super::report::{
+    checkpoints, ci_point, first_seen, format_ci, markdown_table, marked_ci, prior_text, PRIOR_NOTE,
+};
 use super::row::{rows_csv, CoverageCurve, Key, Metric, UnitRow};
 use crate::evaluation::drive::DriveConfig;
 use crate::evaluation::stats::mean_ci95;
@@ -161,20 +163,13 @@ impl Group<'_> {
 
 /// Every group of `rows`, in first-seen order.
 fn groups(rows: &[UnitRow]) -> Vec<Group<'_>> {
-    let mut out: Vec<Group> = Vec::new();
-    for r in rows {
-        let g = Group {
-            explore: r.regime.explore,
-            iterations: r.regime.iterations,
-            prior: &r.row.prior,
-            method: &r.row.method,
-            planner: &r.row.planner,
-        };
-        if !out.contains(&g) {
-            out.push(g);
-        }
-    }
-    out
+    first_seen(rows.iter().map(|r| Group {
+        explore: r.regime.explore,
+        iterations: r.regime.iterations,
+        prior: &r.row.prior,
+        method: &r.row.method,
+        planner: &r.row.planner,
+    }))
 }
 
 /// `metric` of every row of `g`, by seed.
@@ -223,14 +218,6 @@ pub fn write_tables(
     crate::support::io::write_string(&dir.join("navigation.md"), &md)
 }
 
-/// The checkpoints of the rows, ascending.
-fn checkpoints(rows: &[UnitRow]) -> Vec<usize> {
-    let mut its: Vec<usize> = rows.iter().map(|r| r.regime.iterations).collect();
-    its.sort_unstable();
-    its.dedup();
-    its
-}
-
 /// Success rate against iterations: a panel per rule, a curve per policy,
 /// planner and prior (dashed: the paper's prior).
 fn plot_success(
@@ -254,8 +241,7 @@ fn plot_success(
                     .filter(|r| at.holds(r))
                     .filter_map(success)
                     .collect();
-                let (mean, half) = mean_ci95(&v);
-                (it as f64, mean, if half.is_finite() { half } else { 0.0 })
+                ci_point(it as f64, &v)
             })
             .collect();
         curves.push(Curve {
@@ -293,13 +279,7 @@ fn coverage_at(c: &CoverageCurve, it: usize) -> f64 {
 
 /// The policies of the curves, in first-seen order.
 fn policies(coverage: &[CoverageCurve]) -> Vec<ExplorePolicy> {
-    let mut out = Vec::new();
-    for c in coverage {
-        if !out.contains(&c.regime.explore) {
-            out.push(c.regime.explore);
-        }
-    }
-    out
+    first_seen(coverage.iter().map(|c| c.regime.explore))
 }
 
 /// Coverage against iterations, mean ± 95 % CI over seeds, per policy.
@@ -333,8 +313,7 @@ fn plot_coverage(
                 .skip(1)
                 .map(|it| {
                     let v: Vec<f64> = runs.iter().map(|c| coverage_at(c, it)).collect();
-                    let (mean, half) = mean_ci95(&v);
-                    (it as f64, mean, if half.is_finite() { half } else { 0.0 })
+                    ci_point(it as f64, &v)
                 })
                 .collect();
             Curve {

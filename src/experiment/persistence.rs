@@ -9,7 +9,10 @@
 
 use super::engine::{Axes, Keep, Settings};
 use super::pairs::PairsConfig;
-use super::report::{format_ci, markdown_table, methods, prior_text, priors, values_of};
+use super::report::{
+    checkpoints, ci_point, first_seen, format_ci, markdown_table, methods, prior_text, priors,
+    values_of,
+};
 use super::row::{rows_csv, Key, Metric, ResultRow, UnitRow};
 use crate::evaluation::drive::DriveConfig;
 use crate::evaluation::stats::mean_ci95;
@@ -142,23 +145,9 @@ fn at_pose(rows: &[UnitRow], pose: PoseSource) -> Vec<(usize, ResultRow)> {
         .collect()
 }
 
-/// The checkpoints of the rows, ascending.
-fn checkpoints(rows: &[UnitRow]) -> Vec<usize> {
-    let mut its: Vec<usize> = rows.iter().map(|r| r.regime.iterations).collect();
-    its.sort_unstable();
-    its.dedup();
-    its
-}
-
 /// The poses of the rows, in first-seen order.
 fn poses(rows: &[UnitRow]) -> Vec<PoseSource> {
-    let mut out = Vec::new();
-    for r in rows {
-        if !out.contains(&r.regime.pose) {
-            out.push(r.regime.pose);
-        }
-    }
-    out
+    first_seen(rows.iter().map(|r| r.regime.pose))
 }
 
 /// One curve per pose, prior and rule: wall recall against iterations.
@@ -177,8 +166,7 @@ fn curves(rows: &[UnitRow], base_rate: Option<f64>) -> Vec<Curve> {
                             .filter(|(i, r)| *i == it && r.method == m && r.prior == prior)
                             .filter_map(|(_, r)| r.get(Metric::WallRecall))
                             .collect();
-                        let (mean, half) = mean_ci95(&v);
-                        (it as f64, mean, if half.is_finite() { half } else { 0.0 })
+                        ci_point(it as f64, &v)
                     })
                     .collect();
                 out.push(Curve {

@@ -7,8 +7,8 @@
 use super::engine::{Axes, Keep, Settings};
 use super::pairs::PairsConfig;
 use super::report::{
-    format_ci, markdown_table, marked_ci, methods, paired, paired_priors, prior_text, priors,
-    values_of, with_prior, PRIOR_NOTE,
+    first_seen, format_ci, markdown_table, marked_ci, methods, paired, paired_priors, prior_text,
+    priors, values_of, with_prior, PRIOR_NOTE,
 };
 use super::row::{unit_csv, Metric, Regime, ResultRow, UnitRow};
 use crate::evaluation::drive::DriveConfig;
@@ -176,13 +176,10 @@ fn markdown(
     headers.extend(delta_headers.iter().map(String::as_str));
     let mut table = Vec::new();
     let mut between = Vec::new();
-    let mut regimes: Vec<(Regime, f64, &str)> = Vec::new();
-    for r in rows {
-        let key = (r.regime, r.base_cost, r.row.planner.as_str());
-        if !regimes.contains(&key) {
-            regimes.push(key);
-        }
-    }
+    let regimes = first_seen(
+        rows.iter()
+            .map(|r| (r.regime, r.base_cost, r.row.planner.as_str())),
+    );
     for (regime, lambda, planner) in &regimes {
         // The paper planner by its λ, the costmap planner by name.
         let route_cost = if *planner == "paper" {

@@ -126,37 +126,46 @@ pub fn headers<'a>(lead: &[&'a str], view: &View) -> Vec<&'a str> {
     h
 }
 
-/// The methods of `rows`, in first-seen order.
-pub fn methods(rows: &[ResultRow]) -> Vec<&str> {
-    let mut out: Vec<&str> = Vec::new();
-    for r in rows {
-        if !out.contains(&r.method.as_str()) {
-            out.push(&r.method);
+/// The distinct values of `items`, in first-seen order (the order the
+/// tables list methods, priors, planners and groups in).
+pub fn first_seen<T: PartialEq>(items: impl IntoIterator<Item = T>) -> Vec<T> {
+    let mut out = Vec::new();
+    for x in items {
+        if !out.contains(&x) {
+            out.push(x);
         }
     }
     out
+}
+
+/// The methods of `rows`, in first-seen order.
+pub fn methods(rows: &[ResultRow]) -> Vec<&str> {
+    first_seen(rows.iter().map(|r| r.method.as_str()))
 }
 
 /// The priors of `rows`, in first-seen order.
 pub fn priors(rows: &[ResultRow]) -> Vec<&str> {
-    let mut out: Vec<&str> = Vec::new();
-    for r in rows {
-        if !out.contains(&r.prior.as_str()) {
-            out.push(&r.prior);
-        }
-    }
-    out
+    first_seen(rows.iter().map(|r| r.prior.as_str()))
 }
 
 /// The planners of `rows`, in first-seen order.
 pub fn planners(rows: &[ResultRow]) -> Vec<&str> {
-    let mut out: Vec<&str> = Vec::new();
-    for r in rows {
-        if !out.contains(&r.planner.as_str()) {
-            out.push(&r.planner);
-        }
-    }
-    out
+    first_seen(rows.iter().map(|r| r.planner.as_str()))
+}
+
+/// The checkpoints (iterations) of unit rows, ascending.
+pub fn checkpoints(rows: &[super::row::UnitRow]) -> Vec<usize> {
+    let mut its: Vec<usize> = rows.iter().map(|r| r.regime.iterations).collect();
+    its.sort_unstable();
+    its.dedup();
+    its
+}
+
+/// One point of a plotted curve: `x`, the mean of `values` and its 95 %
+/// half-width (0 where it is undefined, for one seed).
+pub fn ci_point(x: f64, values: &[f64]) -> (f64, f64, f64) {
+    let (mean, half) = mean_ci95(values);
+    (x, mean, if half.is_finite() { half } else { 0.0 })
 }
 
 /// The rows planned by `planner`.
