@@ -1,7 +1,7 @@
 //! The `irmodel` command line: parses arguments and hands them to the
 //! command layer (`irmodel::commands`), which does the work.
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use irmodel::commands::{self, dataset, evaluate, experiment, fuse, local_map, map, plan, plot};
 use irmodel::commands::{calibrate, score, sense, sweep, train};
 use std::process::ExitCode;
@@ -52,7 +52,13 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let parsed = commands::args::harden(Cli::command())
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m));
+    let cli = match parsed {
+        Ok(cli) => cli,
+        Err(e) => return commands::args::refuse(e),
+    };
     let result = commands::setup().and_then(|()| match cli.command {
         Command::Sense(a) => sense::run(&a),
         Command::Dataset(a) => dataset::run(&a),

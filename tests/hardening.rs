@@ -29,6 +29,22 @@ fn ok(args: &[&str], cwd: &Path) -> String {
     String::from_utf8(o.stdout).unwrap()
 }
 
+/// Every file under `dir`.
+fn walk(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap().flatten() {
+            if e.path().is_dir() {
+                stack.push(e.path());
+            } else {
+                out.push(e.path());
+            }
+        }
+    }
+    out
+}
+
 /// Every file and folder under `dir`, with the bytes of each file.
 fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Option<Vec<u8>>> {
     let mut out = BTreeMap::new();
@@ -198,6 +214,46 @@ fn fixture() -> &'static Path {
         m["layout_sha256"] = irmodel::model::metadata::layout_sha256(&sha, &layout, &[10]).into();
         m["model_sha256"] = sha.into();
         model("model-trailing", &m, &longer);
+        // Issue 22: sweeps and a profile with its PNG; shards, good and
+        // broken; a model with an empty training curve; pairs of another
+        // arena; a config value of 309 digits.
+        ok(&["sweep", "simulate", "--gaps", "5:40:5", "--bearings", "-30:30:30", "--out", "sweep.csv"], d);
+        ok(&["calibrate", "--sweeps", "sweep.csv", "--out", "prof.toml"], d);
+        for s in ["1/2", "2/2"] {
+            let folder = format!("shards/shard-{}-of-2", &s[..1]);
+            ok(&["experiment", "table2", "--config", "t2.toml", "--seeds", "2", "--shard", s, "--out", &folder], d);
+        }
+        let copy_shards = |name: &str| {
+            for k in 1..=2 {
+                let from = d.join(format!("shards/shard-{k}-of-2"));
+                for e in walk(&from) {
+                    let rel = e.strip_prefix(&from).unwrap();
+                    w(&format!("{name}/shard-{k}-of-2/{}", rel.display()), &std::fs::read(&e).unwrap());
+                }
+            }
+        };
+        copy_shards("shards-nan");
+        let rows = std::fs::read_to_string(d.join("shards-nan/shard-1-of-2/rows.csv")).unwrap();
+        let mut lines: Vec<String> = rows.lines().map(String::from).collect();
+        let col = lines[0].split(',').position(|h| h == "fitness").unwrap();
+        let mut f: Vec<String> = lines[1].split(',').map(String::from).collect();
+        f[col] = "NaN".into();
+        lines[1] = f.join(",");
+        w("shards-nan/shard-1-of-2/rows.csv", (lines.join("\n") + "\n").as_bytes());
+        copy_shards("shards-missing");
+        let info: serde_json::Value = serde_json::from_slice(
+            &std::fs::read(d.join("shards-missing/shard-1-of-2/sweep.json")).unwrap(),
+        )
+        .unwrap();
+        let listed = info["files"][0].as_str().unwrap().to_string();
+        std::fs::remove_file(d.join("shards-missing/shard-1-of-2").join(&listed)).unwrap();
+        copy_shards("shards-unlisted");
+        w("shards-unlisted/shard-2-of-2/maps/extra.csv", b"x\n");
+        model("model-nocurve", &meta, &bpk);
+        w("model-nocurve/curve.csv", b"step,block_mse\n");
+        w("pairs-other.json", br#"[{"start": [4.75, 18.55], "goal": [1.0, 1.0]}]"#);
+        t2("t2-otherpairs.toml", "[pairs]\nfile = \"pairs-other.json\"");
+        t2("t2-huge.toml", "[costmap]\npadding_m = 1e308");
         tmp
     })
     .path()
@@ -824,14 +880,369 @@ const CASES: &[Case] = &[
     ),
 ];
 
-/// The acceptance test of issue 14: every case exits non-zero with one
-/// stderr line holding the expected words, and leaves the fixture untouched.
+const FAIL_MEM: &[(&str, &str)] = &[("IRMODEL_MAX_MEMORY_BYTES", "100000")];
+const ONE_ROW: &[(&str, &str)] = &[("IRMODEL_MAX_DATASET_ROWS", "1")];
+
+/// Issue 22's classes, one case each (and every instance it lists).
+const CASES_22: &[Case] = &[
+    // --- Every size checked in bytes before allocating.
+    case(
+        "seeds of 34 GB (table2)",
+        &[
+            "experiment",
+            "table2",
+            "--seeds",
+            "4294967295",
+            "--out",
+            "good-t2",
+        ],
+        "IRMODEL_MAX_SEEDS",
+    ),
+    case(
+        "seeds of 34 GB (frontier)",
+        &[
+            "experiment",
+            "frontier",
+            "--seeds",
+            "4294967295",
+            "--out",
+            "good-t2",
+        ],
+        "IRMODEL_MAX_SEEDS",
+    ),
+    case(
+        "seeds of 8 GB (regimes)",
+        &[
+            "experiment",
+            "regimes",
+            "--seeds",
+            "1000000000",
+            "--out",
+            "good-t2",
+        ],
+        "IRMODEL_MAX_SEEDS",
+    ),
+    case(
+        "threads far beyond the cores",
+        &[
+            "experiment",
+            "table2",
+            "--threads",
+            "100000",
+            "--out",
+            "good-t2",
+        ],
+        "IRMODEL_MAX_THREADS",
+    ),
+    case(
+        "a resolution within the cell limit but not the byte limit",
+        &[
+            "map",
+            "--resolution",
+            "0.00013",
+            "--model",
+            "model",
+            "--out",
+            "good-map",
+        ],
+        "IRMODEL_MAX_MEMORY_BYTES",
+    ),
+    Case {
+        class: "the fit's Jacobian beyond the byte limit",
+        args: &["calibrate", "--sweeps", "sweep.csv", "--out", "prof.toml"],
+        env: FAIL_MEM,
+        expect: "Jacobian",
+    },
+    case(
+        "reference steps without end",
+        &[
+            "train",
+            "--reference",
+            "--reference-steps",
+            "1000000000000000",
+            "--dataset",
+            "ds",
+            "--out",
+            "model",
+        ],
+        "IRMODEL_MAX_TRAINING_SAMPLES",
+    ),
+    case(
+        "online steps without end",
+        &[
+            "train",
+            "--max-steps",
+            "1000000000000000",
+            "--dataset",
+            "ds",
+            "--out",
+            "model",
+        ],
+        "IRMODEL_MAX_TRAINING_SAMPLES",
+    ),
+    Case {
+        class: "recorded rows beyond the row limit",
+        args: &[
+            "dataset",
+            "import",
+            "--readings",
+            "readings-good.csv",
+            "--arena",
+            "l-obstacle",
+            "--out",
+            "ds",
+        ],
+        env: ONE_ROW,
+        expect: "IRMODEL_MAX_DATASET_ROWS",
+    },
+    // --- Inputs are never outputs.
+    case(
+        "train over its dataset",
+        &["train", "--dataset", "ds", "--out", "ds"],
+        "--dataset",
+    ),
+    case(
+        "map over its model",
+        &["map", "--model", "model", "--out", "model"],
+        "--model",
+    ),
+    case(
+        "map over the folder of its arena",
+        &[
+            "map",
+            "--model",
+            "model",
+            "--arena",
+            "good-map/map.yaml",
+            "--out",
+            "good-map",
+        ],
+        "contains the input --arena",
+    ),
+    case(
+        "import into a folder holding the readings",
+        &[
+            "dataset",
+            "import",
+            "--readings",
+            "readings-good.csv",
+            "--arena",
+            "l-obstacle",
+            "--out",
+            ".",
+        ],
+        "--readings",
+    ),
+    case(
+        "merge into one of its shards",
+        &[
+            "experiment",
+            "merge",
+            "--shards",
+            "shards",
+            "--out",
+            "shards/shard-1-of-2",
+        ],
+        "lies inside the input --shards",
+    ),
+    case(
+        "calibrate over its sweeps",
+        &["calibrate", "--sweeps", "sweep.csv", "--out", "sweep.csv"],
+        "--sweeps",
+    ),
+    case(
+        "profile and PNG on one path",
+        &[
+            "calibrate",
+            "--sweeps",
+            "sweep.csv",
+            "--out",
+            "p.toml",
+            "--png",
+            "p.toml",
+        ],
+        "two outputs",
+    ),
+    case(
+        "profile on the default PNG path",
+        &["calibrate", "--sweeps", "sweep.csv", "--out", "prof.png"],
+        "two outputs",
+    ),
+    case(
+        "evaluate's PNG over the model's weights",
+        &[
+            "evaluate",
+            "--model",
+            "model",
+            "--dataset",
+            "ds",
+            "--png",
+            "model/model.bpk",
+        ],
+        "--model",
+    ),
+    case(
+        "training plot over the model's curve",
+        &[
+            "plot",
+            "training",
+            "--model",
+            "model",
+            "--out",
+            "model/curve.csv",
+        ],
+        "--model",
+    ),
+    // --- A profile and its PNG are one result.
+    Case {
+        class: "calibrate failing on the PNG keeps the old profile",
+        args: &["calibrate", "--sweeps", "sweep.csv", "--out", "prof.toml"],
+        env: FAIL_1,
+        expect: "injected write failure",
+    },
+    // --- Merge checks what it merges.
+    case(
+        "merge of a NaN fitness",
+        &[
+            "experiment",
+            "merge",
+            "--shards",
+            "shards-nan",
+            "--out",
+            "merged",
+        ],
+        "NaN",
+    ),
+    case(
+        "merge of a shard missing a map",
+        &[
+            "experiment",
+            "merge",
+            "--shards",
+            "shards-missing",
+            "--out",
+            "merged",
+        ],
+        "no longer holds",
+    ),
+    case(
+        "merge of a shard with a file it does not list",
+        &[
+            "experiment",
+            "merge",
+            "--shards",
+            "shards-unlisted",
+            "--out",
+            "merged",
+        ],
+        "does not list",
+    ),
+    // --- Ignored config keys are refused.
+    case(
+        "regimes' [map] iterations",
+        &[
+            "experiment",
+            "regimes",
+            "--config",
+            "regimes-iter.toml",
+            "--out",
+            "good-t2",
+        ],
+        "`map.iterations`",
+    ),
+    // --- Messages.
+    case(
+        "negative count",
+        &["dataset", "--points", "-1", "--out", "ds"],
+        "'--points <POINTS>': expected a whole number in 0..=",
+    ),
+    case(
+        "negative seed",
+        &["map", "--seed", "-1", "--out", "good-map"],
+        "'--seed <SEED>'",
+    ),
+    case(
+        "negative shard",
+        &[
+            "experiment",
+            "table2",
+            "--shard",
+            "-1/2",
+            "--out",
+            "good-t2",
+        ],
+        "--shard",
+    ),
+    case(
+        "negative gaps",
+        &["sweep", "simulate", "--gaps", "-5:5:1", "--out", "s.csv"],
+        "--gaps `-5:5:1`",
+    ),
+    case(
+        "pairs of another arena",
+        &[
+            "experiment",
+            "table2",
+            "--config",
+            "t2-otherpairs.toml",
+            "--out",
+            "good-t2",
+        ],
+        "`pairs.file` pair 0",
+    ),
+    case(
+        "a resolution too coarse to score",
+        &[
+            "map",
+            "--resolution",
+            "10",
+            "--model",
+            "model",
+            "--out",
+            "good-map",
+        ],
+        "cells of 10 m",
+    ),
+    case(
+        "a pose outside the arena (sense)",
+        &["sense", "--pose", "5,5,0"],
+        "lies outside the arena",
+    ),
+    case(
+        "a huge value prints short",
+        &[
+            "experiment",
+            "table2",
+            "--config",
+            "t2-huge.toml",
+            "--out",
+            "good-t2",
+        ],
+        "got 1e308",
+    ),
+    case(
+        "an empty training curve",
+        &[
+            "plot",
+            "training",
+            "--model",
+            "model-nocurve",
+            "--out",
+            "curve.png",
+        ],
+        "no rows",
+    ),
+];
+
+/// The acceptance test of issues 14 and 22: every case exits non-zero with
+/// one stderr line holding the expected words, and leaves the fixture
+/// untouched.
 #[test]
 fn every_class_fails_cleanly_and_touches_nothing() {
     let dir = fixture();
     let before = snapshot(dir);
     let mut failures = Vec::new();
-    for c in CASES {
+    for c in CASES.iter().chain(CASES_22) {
         let o = irmodel(c.args, c.env, dir);
         let err = String::from_utf8_lossy(&o.stderr).to_string();
         let mut problems = Vec::new();
@@ -875,7 +1286,7 @@ fn every_class_fails_cleanly_and_touches_nothing() {
         failures.is_empty(),
         "{} of {} cases:\n{}",
         failures.len(),
-        CASES.len(),
+        CASES.len() + CASES_22.len(),
         failures.join("\n")
     );
 }
@@ -1067,4 +1478,49 @@ fn pow_with_a_tiny_q_fuses_like_bayes() {
     let pow = ok(&["fuse", "--rule", "pow:1e-17", "0.5", "0.6"], dir);
     let bayes = ok(&["fuse", "--rule", "bayes", "0.5", "0.6"], dir);
     assert_eq!(pow, bayes);
+}
+
+/// Issue 22: `config.json` records only the keys a run used; regimes'
+/// axes set `map.iterations` and its kin per run, so they are left out.
+#[test]
+fn regimes_config_json_records_only_what_was_used() {
+    let model = fixture().join("model");
+    let tmp = tempfile::tempdir().unwrap();
+    let d = tmp.path();
+    std::fs::write(
+        d.join("r.toml"),
+        format!(
+            "model = {:?}\nrules = [\"bayes\"]\npriors = [\"paper\"]\niterations = [20]\ncalibrate_every = [50]\nslip_scale = [1.0]\nplanners = [\"paper\"]\n[map]\nresolution = 0.01\n[pairs]\ncount = 2\n",
+            model.display().to_string()
+        ),
+    )
+    .unwrap();
+    ok(
+        &[
+            "experiment",
+            "regimes",
+            "--config",
+            "r.toml",
+            "--seeds",
+            "1",
+            "--out",
+            "r",
+        ],
+        d,
+    );
+    let config: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(d.join("r/config.json")).unwrap()).unwrap();
+    let map = config["map"].as_object().unwrap();
+    for key in ["iterations", "calibrate_every", "pose", "explore"] {
+        assert!(
+            !map.contains_key(key),
+            "config.json records map.{key}: {map:?}"
+        );
+    }
+    assert!(map.contains_key("resolution"));
+    assert!(!config["map"]["robot"]
+        .as_object()
+        .unwrap()
+        .contains_key("slip_scale"));
+    assert_eq!(config["iterations"], serde_json::json!([20]));
 }

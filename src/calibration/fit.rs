@@ -303,6 +303,20 @@ pub fn calibrate(rows: &[SweepRow], start: &IrProfile, config: &FitConfig) -> Re
     if config.patience == 0 {
         return Err(Error::field("patience", "must be at least 1"));
     }
+    // The solver's Jacobian is dense: one row per (sweep row, sensor) and
+    // per prior term, one f64 per parameter; the residuals and scenes are
+    // small beside it.
+    let jacobian_rows = (rows.len() as u64)
+        .checked_mul(N_SENSORS as u64)
+        .and_then(|r| r.checked_add(N_PARAMS as u64))
+        .unwrap_or(u64::MAX);
+    crate::support::limits::current().memory(
+        &format!(
+            "the fit's Jacobian ({} sweep rows × {N_SENSORS} sensors + {N_PARAMS} prior terms, × {N_PARAMS} parameters × 8 bytes)",
+            rows.len()
+        ),
+        &[jacobian_rows, N_PARAMS as u64, 8],
+    )?;
     let x0 = params_of(start);
     let u0 = DVector::from_iterator(N_PARAMS, (0..N_PARAMS).map(|j| Scale::of(j).encode(x0[j])));
     let mut problem = Problem {

@@ -73,19 +73,19 @@ pub fn parse(path: &Path, text: &str) -> Result<Vec<SweepRow>> {
         ));
     }
     let ir_at: [usize; N_SENSORS] = std::array::from_fn(|s| 4 + s);
-    let mut rows = Vec::with_capacity(table.rows.len());
-    for (line, f) in &table.rows {
-        let line = *line;
+    let mut rows = Vec::new();
+    for record in table.records() {
+        let (line, f) = record?;
         let err = |msg: String| Error::format(path, format!("line {line}: {msg}"));
-        let target = match f[0].as_str() {
-            "wall" if f[1].is_empty() => Target::Wall,
+        let target = match f[0].trim() {
+            "wall" if f[1].trim().is_empty() => Target::Wall,
             "wall" => {
                 return Err(err(format!(
                     "`radius_mm` must be empty for a wall, got `{}`",
                     f[1].escape_debug()
                 )))
             }
-            "cylinder" if f[1].is_empty() => {
+            "cylinder" if f[1].trim().is_empty() => {
                 return Err(err(
                     "`radius_mm` is missing: a cylinder needs its radius".into()
                 ))
@@ -95,7 +95,7 @@ pub fn parse(path: &Path, text: &str) -> Result<Vec<SweepRow>> {
                 if !(r > 0.0 && r <= MAX_RADIUS_MM) {
                     return Err(err(format!(
                         "`radius_mm` must be in (0, {MAX_RADIUS_MM}], got `{}`",
-                        f[1]
+                        &f[1]
                     )));
                 }
                 Target::Cylinder { radius_mm: r }
@@ -111,17 +111,17 @@ pub fn parse(path: &Path, text: &str) -> Result<Vec<SweepRow>> {
         if !(0.0..=MAX_GAP_MM).contains(&gap_mm) {
             return Err(err(format!(
                 "`gap_mm` must be in [0, {MAX_GAP_MM}], got `{}`",
-                f[2]
+                &f[2]
             )));
         }
         let bearing_deg = table::number(path, line, "bearing_deg", &f[3])?;
         if bearing_deg.abs() > 360.0 {
             return Err(err(format!(
                 "`bearing_deg` must be in [-360, 360], got `{}`",
-                f[3]
+                &f[3]
             )));
         }
-        let ir = ir_columns::readings(path, line, f, &ir_at)?;
+        let ir = ir_columns::readings(path, line, &f, &ir_at)?;
         rows.push(SweepRow {
             target,
             gap_mm,

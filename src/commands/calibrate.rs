@@ -7,6 +7,8 @@ use crate::calibration::fit::{calibrate, FitConfig};
 use crate::calibration::report::describe;
 use crate::robot::khepera::profile::IrProfile;
 use crate::support::error::Result;
+use crate::support::paths::{self, name_or_path, named, Named};
+use crate::support::staged::StagedFiles;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -30,6 +32,15 @@ pub struct CalibrateArgs {
 }
 
 pub fn run(a: &CalibrateArgs) -> Result<()> {
+    let png = a.png.clone().unwrap_or_else(|| a.out.with_extension("png"));
+    let png_flag = if a.png.is_some() {
+        "--png"
+    } else {
+        "--png (default: --out with .png)"
+    };
+    let mut inputs: Vec<Named> = a.sweeps.iter().map(|s| named("--sweeps", s)).collect();
+    inputs.extend(name_or_path("--start", &a.start));
+    paths::check(&inputs, &[named("--out", &a.out), named(png_flag, &png)])?;
     let start = IrProfile::load(&a.start)?;
     let mut rows = Vec::new();
     let mut sources = Vec::new();
@@ -71,9 +82,11 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         describe(&cal.before),
         describe(&cal.after),
     );
-    let png = a.png.clone().unwrap_or_else(|| a.out.with_extension("png"));
-    crate::support::io::write_string(&a.out, &cal.profile.to_toml(&header))?;
-    crate::plot::calibration::plot_calibration(&rows, &cal.profile, &png)?;
+    // The profile and its PNG are one result: both or neither.
+    let mut files = StagedFiles::new();
+    crate::support::io::write_string(&files.stage(&a.out)?, &cal.profile.to_toml(&header))?;
+    crate::plot::calibration::plot_calibration(&rows, &cal.profile, &files.stage(&png)?)?;
+    files.commit()?;
     eprintln!(
         "fitted {} rows in {seconds:.1} s: MAE on informative readings {:.1} -> {:.1} counts (RMSE {:.1} -> {:.1})",
         rows.len(),

@@ -8,6 +8,7 @@ use crate::data::generate::DatasetConfig;
 use crate::robot::khepera::ir::IrSensors;
 use crate::robot::khepera::profile::IrProfile;
 use crate::support::error::Result;
+use crate::support::paths::{self, name_or_path, named, Named};
 use crate::support::staged::StagedDir;
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
@@ -82,6 +83,14 @@ pub fn run(a: &DatasetArgs) -> Result<()> {
 }
 
 fn import(a: &ImportArgs) -> Result<()> {
+    let mut inputs = vec![named("--readings", &a.readings)];
+    inputs.extend(name_or_path("--arena", &a.arena));
+    inputs.extend(
+        a.ir_profile
+            .as_deref()
+            .and_then(|p| name_or_path("--ir-profile", p)),
+    );
+    paths::check(&inputs, &[named("--out", &a.out)])?;
     let profile = a.ir_profile.as_deref().map(IrProfile::load).transpose()?;
     let d = crate::data::import::import(&a.readings, &a.arena, profile.as_ref())?;
     let staged = StagedDir::new(&a.out)?;
@@ -98,6 +107,13 @@ fn import(a: &ImportArgs) -> Result<()> {
 }
 
 fn generate_command(a: &GenerateArgs) -> Result<()> {
+    let mut inputs: Vec<Named> = a
+        .arenas
+        .iter()
+        .filter_map(|s| name_or_path("--arena", s))
+        .collect();
+    inputs.extend(name_or_path("--ir-profile", &a.ir_profile));
+    paths::check(&inputs, &[named("--out", &a.out)])?;
     let sensors = IrSensors::new(IrProfile::load(&a.ir_profile)?);
     let base = match &a.recipe {
         Some(r) => DatasetConfig::recipe(r).map_err(|e| e.for_flags(&[("recipe", "--recipe")]))?,

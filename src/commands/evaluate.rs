@@ -12,6 +12,7 @@ use crate::model::evaluate::{side_by_side, side_by_side_overall};
 use crate::model::samples::{evaluate_dataset, evaluate_sweeps, Subset};
 use crate::model::{Evaluator, InverseSensorModel, Report};
 use crate::support::error::Result;
+use crate::support::paths;
 use crate::world::arena::Arena;
 use clap::Args;
 use serde_json::{json, Value};
@@ -225,6 +226,22 @@ fn to_json(s: &Scored, truth: &Truth) -> Value {
 }
 
 pub fn run(a: &EvaluateArgs) -> Result<()> {
+    if let Some(png) = &a.png {
+        let model = model_dir(a.model.as_deref());
+        let mut inputs = vec![paths::named("--model", &model)];
+        inputs.extend(a.dataset.as_deref().map(|d| paths::named("--dataset", d)));
+        inputs.extend(a.sweeps.iter().map(|s| paths::named("--sweeps", s)));
+        inputs.extend(
+            a.reference
+                .as_deref()
+                .map(|r| paths::named("--reference", r)),
+        );
+        let reference = Path::new(DEFAULT_REFERENCE_DIR);
+        if a.reference.is_none() && reference.exists() {
+            inputs.push(paths::named("the default reference", reference));
+        }
+        paths::check(&inputs, &[paths::named("--png", png)])?;
+    }
     let truth = Truth::load(a)?;
     let main = score(
         model_dir(a.model.as_deref()),

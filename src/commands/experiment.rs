@@ -8,6 +8,7 @@ use crate::experiment::khepera::{merge, Experiment, Study};
 use crate::experiment::shard::Shard;
 use crate::experiment::table1::{run_table1, Table1Config};
 use crate::support::error::{Error, Result};
+use crate::support::paths;
 use crate::support::staged::StagedDir;
 use clap::{Args, Subcommand};
 use std::path::{Path, PathBuf};
@@ -57,7 +58,7 @@ pub struct SweepArgs {
     pub out: Option<PathBuf>,
     /// Run only shard I of N of the robot runs (units with index mod N = I − 1);
     /// put the shards together with `experiment merge`.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub shard: Option<String>,
     /// Worker threads [default: all cores]; the results do not depend on it.
     #[arg(long)]
@@ -91,15 +92,15 @@ fn table1(a: &RunArgs) -> Result<()> {
         .config
         .as_deref()
         .map_or_else(|| Ok(Table1Config::default()), Table1Config::load)?;
-    if a.seeds == 0 {
-        return Err(Error::invalid("--seeds must be at least 1"));
-    }
-    config.check_work(a.seeds as u64)?;
-    let seeds: Vec<u64> = (1..=a.seeds as u64).collect();
+    let n = crate::support::limits::check_seeds("--seeds", a.seeds)?;
+    config.check_work(n)?;
+    let seeds: Vec<u64> = (1..=n).collect();
     let out = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("experiments/results/table1"));
+    let inputs = config_inputs(a.config.as_deref(), &config.arena, &config.pairs);
+    paths::check(&inputs, &[paths::named("--out", &out)])?;
     let start = std::time::Instant::now();
     let staged = StagedDir::new(&out)?;
     let report = run_table1(&config, &seeds, &Bar::new())?;
@@ -119,12 +120,33 @@ fn table1(a: &RunArgs) -> Result<()> {
     Ok(())
 }
 
+/// The files an experiment reads: its config and the arena and pairs
+/// files the config names.
+fn config_inputs<'a>(
+    config: Option<&'a Path>,
+    arena: &'a str,
+    pairs: &'a crate::experiment::pairs::PairsConfig,
+) -> Vec<paths::Named<'a>> {
+    let mut inputs: Vec<paths::Named> = config
+        .map(|c| paths::named("--config", c))
+        .into_iter()
+        .collect();
+    inputs.extend(paths::name_or_path("the config's `arena`", arena));
+    inputs.extend(
+        pairs
+            .file
+            .as_deref()
+            .map(|f| paths::named("the config's `pairs.file`", f)),
+    );
+    inputs
+}
+
 /// `experiment table2|frontier|regimes`.
 fn sweep(name: &str, a: &SweepArgs) -> Result<()> {
     // Everything that can fail on user input is checked before the model is loaded.
     let experiment = Experiment::load(name, a.config.as_deref())?;
-    if a.threads == Some(0) {
-        return Err(Error::invalid("--threads must be at least 1"));
+    if let Some(n) = a.threads {
+        crate::support::limits::check_threads("--threads", n)?;
     }
     let shard: Option<Shard> = a
         .shard
@@ -134,12 +156,25 @@ fn sweep(name: &str, a: &SweepArgs) -> Result<()> {
         .map_err(|e: Error| e.for_flags(&[("shard", "--shard")]))?;
     let seeds = a.seeds.unwrap_or(experiment.default_seeds());
     let study = Study::new(experiment, seeds, "--seeds", a.config.as_deref())?;
+    study.check_memory(a.threads)?;
     let out = a.out.clone().unwrap_or_else(|| match shard {
         Some(s) => Path::new("experiments/results")
             .join(format!("{name}-shards"))
             .join(s.folder()),
         None => study.experiment().default_out(),
     });
+    let settings = study.plan().settings();
+    let model_dir = super::model_dir(study.experiment().model_dir());
+    let mut inputs = config_inputs(a.config.as_deref(), &settings.arena, &settings.pairs);
+    inputs.push(paths::named("the model", &model_dir));
+    inputs.extend(
+        settings
+            .map
+            .ir_profile
+            .as_deref()
+            .and_then(|p| paths::name_or_path("the config's `ir_profile`", p)),
+    );
+    paths::check(&inputs, &[paths::named("--out", &out)])?;
     let staged = StagedDir::new(&out)?;
     let t0 = std::time::Instant::now();
     let model = model_or_default(study.experiment().model_dir())?;
@@ -182,6 +217,10 @@ fn run_merge(a: &MergeArgs) -> Result<()> {
     let merged = merge(&a.shards)?;
     let experiment = merged.study.experiment();
     let out = a.out.clone().unwrap_or_else(|| experiment.default_out());
+    paths::check(
+        &[paths::named("--shards", &a.shards)],
+        &[paths::named("--out", &out)],
+    )?;
     let staged = StagedDir::new(&out)?;
     merged.write(staged.path())?;
     super::write_timing(

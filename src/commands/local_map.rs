@@ -6,6 +6,7 @@ use super::wrote;
 use crate::model::inference::{local_maps_csv, parse_reading, read_readings};
 use crate::model::InverseSensorModel;
 use crate::support::error::{Error, Result};
+use crate::support::paths;
 use clap::Args;
 use std::path::PathBuf;
 
@@ -15,7 +16,7 @@ pub struct LocalMapArgs {
     #[arg(long, default_value = super::DEFAULT_MODEL_DIR)]
     pub model: PathBuf,
     /// One reading: R0,…,R7 (integers 0–1023, sensor 0 first).
-    #[arg(long, conflicts_with = "ir_file")]
+    #[arg(long, conflicts_with = "ir_file", allow_hyphen_values = true)]
     pub ir: Option<String>,
     /// A file with one reading of 8 integers per line.
     #[arg(long)]
@@ -26,6 +27,11 @@ pub struct LocalMapArgs {
 }
 
 pub fn run(a: &LocalMapArgs) -> Result<()> {
+    if let Some(png) = &a.png {
+        let mut inputs = vec![paths::named("--model", &a.model)];
+        inputs.extend(a.ir_file.as_deref().map(|f| paths::named("--ir-file", f)));
+        paths::check(&inputs, &[paths::named("--png", png)])?;
+    }
     let readings = match (&a.ir, &a.ir_file) {
         (Some(s), None) => {
             vec![parse_reading(s).map_err(|m| Error::invalid(format!("--ir: {m}")))?]

@@ -12,6 +12,7 @@ use crate::plot::curves::{Axes as PlotAxes, Curve};
 use crate::plot::map::Overlay;
 use crate::robot::khepera::Pose;
 use crate::support::error::{Error, Result};
+use crate::support::paths;
 use crate::support::progress::Progress;
 use crate::support::staged::StagedDir;
 use crate::support::table::Cell;
@@ -130,9 +131,19 @@ pub fn run(a: &MapArgs) -> Result<()> {
                 rule.name()
             ))
         })?;
+    let model = model_dir(a.model.as_deref());
+    let mut inputs = vec![paths::named("--model", &model)];
+    inputs.extend(paths::name_or_path("--arena", &a.arena));
+    inputs.extend(
+        a.map
+            .ir_profile
+            .as_deref()
+            .and_then(|p| paths::name_or_path("--ir-profile", p)),
+    );
+    paths::check(&inputs, &[paths::named("--out", &a.out)])?;
     let arena = Arena::load(&a.arena)?;
     let profile_sha256 = config.profile()?.hash();
-    arena.checked_grid_spec("resolution", config.resolution, config.margin_cells)?;
+    crate::evaluation::metrics::check_scorable(&arena.ideal_map(config.grid_spec(&arena)?))?;
     // Fusion is online (no local map is kept), but both paths and
     // trajectory.csv grow with the iterations: about 128 bytes each, as
     // much as 8 stored cell updates, so the update limit bounds them.
@@ -280,14 +291,22 @@ pub fn run(a: &MapArgs) -> Result<()> {
         }),
     )?;
     staged.commit()?;
+    // A share of no cells (no wall cell observed yet) is not a number.
+    let share = |v: f64| {
+        if v.is_nan() {
+            "n/a (no such cell observed)".to_string()
+        } else {
+            format!("{v:.3}")
+        }
+    };
     eprintln!(
-        "wrote {} (fitness {:.4}, augmented occupancy {:.1}, coverage {:.3}, wall recall {:.3}, free accuracy {:.3}; {:.2} s)",
+        "wrote {} (fitness {:.4}, augmented occupancy {:.1}, coverage {:.3}, wall recall {}, free accuracy {}; {:.2} s)",
         a.out.display(),
         scores.map.fitness,
         scores.map.augmented_occupancy,
         diagnostics.coverage,
-        diagnostics.wall_recall,
-        diagnostics.free_accuracy,
+        share(diagnostics.wall_recall),
+        share(diagnostics.free_accuracy),
         seconds
     );
     Ok(())

@@ -3,11 +3,13 @@
 //! prints. It is the only layer that prints, draws progress bars or decides
 //! policy (such as training the built-in default model when it is missing).
 //!
-//! Files in dependency order: [`sense`], [`dataset`], [`calibrate`],
+//! Files in dependency order: [`args`] (the parsing rules the binary applies
+//! to every subcommand), [`sense`], [`dataset`], [`calibrate`],
 //! [`sweep`], [`train`], [`evaluate`], [`local_map`], [`map`], [`plan`],
 //! [`score`], [`fuse`], [`experiment`], [`plot`]; none uses another, and
 //! this folder's helpers serve them all.
 
+pub mod args;
 pub mod calibrate;
 pub mod dataset;
 pub mod evaluate;
@@ -180,6 +182,26 @@ pub fn stdout(text: &str) -> Result<()> {
     }
 }
 
+/// Checks, before a command works on the map loaded from `path`, the
+/// bytes of the `per_cell` bytes of layers it holds per cell of `spec`.
+pub fn check_map_memory(
+    path: &Path,
+    spec: crate::world::grid::GridSpec,
+    per_cell: u64,
+) -> Result<()> {
+    crate::support::limits::current()
+        .memory(
+            &format!(
+                "{}: {} × {} cells × {per_cell} bytes of layers",
+                path.display(),
+                spec.width,
+                spec.height
+            ),
+            &[spec.width as u64, spec.height as u64, per_cell],
+        )
+        .map(|_| ())
+}
+
 /// Writes `timing.json` (wall-clock figures, kept apart so that every other
 /// output of a run is byte-identical across reruns).
 pub fn write_timing(dir: &Path, timing: &serde_json::Value) -> Result<()> {
@@ -192,7 +214,10 @@ pub fn exit(result: Result<()>) -> std::process::ExitCode {
     match result {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("irmodel: error: {e}");
+            eprintln!(
+                "irmodel: error: {}",
+                crate::support::error::shorten_long_numbers(&e.to_string())
+            );
             std::process::ExitCode::FAILURE
         }
     }

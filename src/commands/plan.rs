@@ -100,6 +100,7 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         ));
     }
     let map = load_map(&a.map)?;
+    super::check_map_memory(&a.map, map.grid.spec, crate::planning::PLAN_BYTES_PER_CELL)?;
     let costmap = match a.planner {
         PlannerKind::Costmap => Some(costmap_config(a, &map)?),
         PlannerKind::Paper => None,

@@ -7,6 +7,7 @@ use crate::data::generate::test_poses;
 use crate::robot::khepera::ir::IrSensors;
 use crate::robot::khepera::IrReading;
 use crate::support::error::Result;
+use crate::support::paths;
 use crate::support::rng::{rng_for, stream};
 use crate::world::arena::Arena;
 use clap::Subcommand;
@@ -57,7 +58,40 @@ pub enum PlotCommand {
     },
 }
 
+/// The inputs and the output of `cmd`, checked ([`paths::check`]).
+fn check_paths(cmd: &PlotCommand) -> Result<()> {
+    let default_model = super::model_dir(None);
+    let (inputs, out): (Vec<paths::Named>, &PathBuf) = match cmd {
+        PlotCommand::Arena {
+            arena,
+            dataset,
+            out,
+        } => {
+            let mut i = vec![paths::named("--dataset", dataset.as_path())];
+            i.extend(paths::name_or_path("--arena", arena));
+            (i, out)
+        }
+        PlotCommand::IrResponse { ir_profile, out } => (
+            paths::name_or_path("--ir-profile", ir_profile)
+                .into_iter()
+                .collect(),
+            out,
+        ),
+        PlotCommand::Pinfo { out } => (Vec::new(), out),
+        PlotCommand::LocalMaps { model, out, .. } => (
+            vec![paths::named(
+                "--model",
+                model.as_deref().unwrap_or(&default_model),
+            )],
+            out,
+        ),
+        PlotCommand::Training { model, out } => (vec![paths::named("--model", model)], out),
+    };
+    paths::check(&inputs, &[paths::named("--out", out)])
+}
+
 pub fn run(cmd: &PlotCommand) -> Result<()> {
+    check_paths(cmd)?;
     match cmd {
         PlotCommand::Arena {
             arena,

@@ -19,6 +19,11 @@ pub struct ScoreArgs {
 
 pub fn run(a: &ScoreArgs) -> Result<()> {
     let map = load_map(&a.map)?;
+    super::check_map_memory(
+        &a.map,
+        map.grid.spec,
+        crate::evaluation::metrics::SCORE_BYTES_PER_CELL,
+    )?;
     let arena = Arena::load(&a.arena)?;
     crate::evaluation::coverage::check_covers(&map.grid.spec, &arena)
         .map_err(|e| crate::Error::format(&a.map, e.to_string()))?;

@@ -1,7 +1,7 @@
 //! `irmodel sense`: the 8 raw IR readings of the simulated Khepera at given poses.
 
 use crate::robot::khepera::ir::IrSensors;
-use crate::robot::khepera::{parse_pose, read_pose_file, Pose, BODY_RADIUS};
+use crate::robot::khepera::{parse_pose, read_pose_file, Pose};
 use crate::support::error::{Error, Result};
 use crate::support::rng::{rng_for, stream};
 use crate::world::arena::Arena;
@@ -65,12 +65,8 @@ pub fn run(a: &SenseArgs) -> Result<()> {
     let mut rng = rng_for(a.seed, stream::SENSOR_NOISE);
     let mut out = String::new();
     for (label, pose) in &all {
-        if arena.disc_collides(pose.position(), BODY_RADIUS) {
-            return Err(Error::invalid(format!(
-                "pose {label}: the robot's body (Ø 55 mm) overlaps an obstacle or wall of `{}`",
-                arena.name
-            )));
-        }
+        crate::robot::khepera::body_fits(&arena, pose.position())
+            .map_err(|why| Error::invalid(format!("pose {label}: {why}")))?;
         let ir = if a.no_noise {
             sensors.read::<rand_chacha::ChaCha8Rng>(&arena, pose, None)
         } else {

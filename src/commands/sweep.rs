@@ -33,7 +33,7 @@ pub struct SimulateArgs {
     #[arg(long, default_value = "wall,cylinder:12.5")]
     pub targets: String,
     /// Gaps from the body edge (mm): FROM:TO:STEP or a comma-separated list.
-    #[arg(long, default_value = "5:43:2")]
+    #[arg(long, default_value = "5:43:2", allow_hyphen_values = true)]
     pub gaps: String,
     /// Bearings (degrees, CCW from the heading): FROM:TO:STEP or a comma-separated list.
     #[arg(long, default_value = "-180:178:2", allow_hyphen_values = true)]
@@ -122,6 +122,12 @@ fn parse_values(flag: &str, s: &str, lo: f64, hi: f64) -> Result<Vec<f64>> {
 }
 
 fn simulate(a: &SimulateArgs) -> Result<()> {
+    crate::support::paths::check(
+        &crate::support::paths::name_or_path("--profile", &a.profile)
+            .into_iter()
+            .collect::<Vec<_>>(),
+        &[crate::support::paths::named("--out", &a.out)],
+    )?;
     let profile = IrProfile::load(&a.profile)?;
     let targets = a
         .targets

@@ -93,7 +93,9 @@ pub fn run(a: &TrainArgs) -> Result<()> {
             .out
             .clone()
             .unwrap_or_else(|| PathBuf::from(DEFAULT_REFERENCE_DIR));
-        return train_reference_and_save(a.dataset.as_deref(), &out, &config).map(|_| ());
+        return train_reference_and_save(a.dataset.as_deref(), &out, &config)
+            .map(|_| ())
+            .map_err(|e| e.for_flags(&[("steps", "--reference-steps")]));
     }
     let config = TrainConfig {
         seed: a.seed,
@@ -157,8 +159,12 @@ fn train_into(
     out: &Path,
     train: impl FnOnce(&Dataset, &[Arena]) -> Result<TrainOutcome>,
 ) -> Result<TrainOutcome> {
-    let data = dataset_or_default(dataset)?;
     let dir = dataset.unwrap_or(Path::new(super::DEFAULT_DATASET_DIR));
+    crate::support::paths::check(
+        &[crate::support::paths::named("--dataset", dir)],
+        &[crate::support::paths::named("--out", out)],
+    )?;
+    let data = dataset_or_default(dataset)?;
     let arenas = data.arenas(dir)?;
     let staged = StagedDir::new(out)?;
     let outcome = train(&data, &arenas)?;

@@ -13,11 +13,12 @@
 use crate::data::dataset::{Dataset, Manifest, Sample, Source, FORMAT_VERSION};
 use crate::robot::khepera::ir_columns::{self, IR_COLUMNS};
 use crate::robot::khepera::profile::IrProfile;
-use crate::robot::khepera::{Pose, RobotParams, BODY_RADIUS, N_SENSORS};
+use crate::robot::khepera::{Pose, RobotParams, N_SENSORS};
 use crate::support::error::{Error, Result};
 use crate::support::limits::{self, Quantity};
 use crate::support::table;
 use crate::world::arena::Arena;
+use std::collections::HashMap;
 use std::path::Path;
 
 /// Largest `point` or `rotation` label accepted.
@@ -96,41 +97,28 @@ pub fn parse_readings(path: &Path, text: &str, arena: &Arena) -> Result<Vec<Samp
             "line 1: a `rotation` column needs a `point` column",
         ));
     }
-    limits::current()
-        .check(Quantity::DatasetRows, "rows", table.rows.len() as u64)
-        .map_err(|e| Error::format(path, e.to_string()))?;
-    let [w, h] = arena.size;
+    let max_rows = limits::current().dataset_rows;
     // Point labels (given, or the position's bits) → ids in order of first appearance.
-    let mut labels: Vec<(u64, u64)> = Vec::new();
-    // Per point: (rotation label, row index, line) of each row.
-    let mut members: Vec<Vec<(u64, usize, usize)>> = Vec::new();
-    let mut samples = Vec::with_capacity(table.rows.len());
-    for (line, f) in &table.rows {
-        let line = *line;
+    let mut ids: HashMap<(u64, u64), usize> = HashMap::new();
+    // Per row: (point, rotation label, line); rows per point so far.
+    let mut keys: Vec<(usize, u64, usize)> = Vec::new();
+    let mut per_point: Vec<u64> = Vec::new();
+    let mut samples = Vec::new();
+    for record in table.records() {
+        let (line, f) = record?;
+        if samples.len() as u64 >= max_rows {
+            limits::current()
+                .check(Quantity::DatasetRows, "rows", samples.len() as u64 + 1)
+                .map_err(|e| Error::format(path, format!("line {line}: {e}")))?;
+        }
         let x = table::number(path, line, "x", &f[cx])?;
         let y = table::number(path, line, "y", &f[cy])?;
         let theta =
             limits::check_heading_deg("theta_deg", table::number(path, line, "theta_deg", &f[ct])?)
                 .map_err(|e| Error::format(path, format!("line {line}: {e}")))?;
-        let ir = ir_columns::readings(path, line, f, &ir_cols)?;
-        if !(x > 0.0 && y > 0.0 && x < w && y < h) {
-            return Err(Error::format(
-                path,
-                format!(
-                    "line {line}: pose ({x}, {y}) lies outside the arena `{}` [0, {w}] x [0, {h}]",
-                    arena.name
-                ),
-            ));
-        }
-        if arena.disc_collides(Pose::new(x, y, 0.0).position(), BODY_RADIUS) {
-            return Err(Error::format(
-                path,
-                format!(
-                    "line {line}: at ({x}, {y}) the robot's body (Ø 55 mm) overlaps an obstacle or wall of `{}`",
-                    arena.name
-                ),
-            ));
-        }
+        let ir = ir_columns::readings(path, line, &f, &ir_cols)?;
+        crate::robot::khepera::body_fits(arena, Pose::new(x, y, 0.0).position())
+            .map_err(|why| Error::format(path, format!("line {line}: pose {why}")))?;
         let label = match cp {
             Some(c) => (
                 table::whole(path, line, "point", &f[c], MAX_LABEL)? as u64,
@@ -138,24 +126,17 @@ pub fn parse_readings(path: &Path, text: &str, arena: &Arena) -> Result<Vec<Samp
             ),
             None => (x.to_bits(), y.to_bits()),
         };
-        let point = labels.iter().position(|l| *l == label).unwrap_or_else(|| {
-            labels.push(label);
-            members.push(Vec::new());
-            labels.len() - 1
+        let next = ids.len();
+        let point = *ids.entry(label).or_insert_with(|| {
+            per_point.push(0);
+            next
         });
         let rotation = match cr {
             Some(c) => table::whole(path, line, "rotation", &f[c], MAX_LABEL)? as u64,
-            None => members[point].len() as u64,
+            None => per_point[point],
         };
-        if let Some(&(_, _, first)) = members[point].iter().find(|m| m.0 == rotation) {
-            return Err(Error::format(
-                path,
-                format!(
-                    "line {line}: rotation {rotation} of this point is already on line {first}"
-                ),
-            ));
-        }
-        members[point].push((rotation, samples.len(), line));
+        per_point[point] += 1;
+        keys.push((point, rotation, line));
         samples.push(Sample {
             point,
             rotation: 0,
@@ -163,16 +144,48 @@ pub fn parse_readings(path: &Path, text: &str, arena: &Arena) -> Result<Vec<Samp
             ir,
         });
     }
-    for m in &mut members {
-        m.sort_unstable();
-        for (k, &(_, row, _)) in m.iter().enumerate() {
-            samples[row].rotation = k;
-        }
-    }
+    number_rotations(path, &mut samples, keys)?;
     if samples.is_empty() {
         return Err(Error::format(path, "no data rows after the header"));
     }
     Ok(samples)
+}
+
+/// Numbers each point's rows 0, 1, … in the order of their rotation
+/// labels (`keys[row]` = (point, label, line)), refusing a label that
+/// repeats within a point: the error names the first line that repeats
+/// one, as a reader going down the file would meet it. Sorting keeps this
+/// O(rows log rows) with one array, whatever the number of points.
+fn number_rotations(
+    path: &Path,
+    samples: &mut [Sample],
+    keys: Vec<(usize, u64, usize)>,
+) -> Result<()> {
+    let mut order: Vec<usize> = (0..keys.len()).collect();
+    order.sort_unstable_by_key(|&r| keys[r]);
+    let mut repeat: Option<(usize, usize, u64)> = None;
+    for w in order.windows(2) {
+        let (a, b) = (keys[w[0]], keys[w[1]]);
+        if (a.0, a.1) == (b.0, b.1) && repeat.is_none_or(|(line, _, _)| b.2 < line) {
+            repeat = Some((b.2, a.2, a.1));
+        }
+    }
+    if let Some((line, first, rotation)) = repeat {
+        return Err(Error::format(
+            path,
+            format!("line {line}: rotation {rotation} of this point is already on line {first}"),
+        ));
+    }
+    let mut k = 0;
+    for (i, &r) in order.iter().enumerate() {
+        let point = keys[r].0;
+        if i > 0 && keys[order[i - 1]].0 != point {
+            k = 0;
+        }
+        samples[r].rotation = k;
+        k += 1;
+    }
+    Ok(())
 }
 
 #[cfg(test)]

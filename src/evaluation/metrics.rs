@@ -129,6 +129,26 @@ fn describe(s: &GridSpec) -> String {
     )
 }
 
+/// Bytes `irmodel score` holds per map cell (the map, the ideal map, the
+/// uninformed map and the scores' work): 24 measured on an 8.9 M-cell map
+/// (2026-12-17), rounded up.
+pub const SCORE_BYTES_PER_CELL: u64 = 32;
+
+/// The free and perimeter cells of `ideal` (B and P of eqs. 34–35), or an
+/// error naming the grid (and so its resolution) when there are none:
+/// a grid too coarse for the arena has nothing to score.
+pub fn check_scorable(ideal: &Grid<CellClass>) -> Result<(usize, usize)> {
+    let count = |class| ideal.data.iter().filter(|&&c| c == class).count();
+    let (free, perimeter) = (count(CellClass::Free), count(CellClass::Perimeter));
+    if free + perimeter == 0 {
+        return Err(Error::invalid(format!(
+            "cannot score maps on {}: the ideal map has no free or perimeter cells (use a finer resolution)",
+            describe(&ideal.spec)
+        )));
+    }
+    Ok((free, perimeter))
+}
+
 /// A map's scores against an ideal map and, as a reference, those of the
 /// uninformed map (all 1/2) on the same grid.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -161,13 +181,7 @@ pub fn score_map(map: &ProbabilityGrid, ideal: &Grid<CellClass>) -> Result<MapSc
             describe(&ideal.spec)
         )));
     }
-    let count = |class| ideal.data.iter().filter(|&&c| c == class).count();
-    let (free_cells, perimeter_cells) = (count(CellClass::Free), count(CellClass::Perimeter));
-    if free_cells + perimeter_cells == 0 {
-        return Err(Error::invalid(
-            "cannot score the map: the ideal map has no free or perimeter cells",
-        ));
-    }
+    let (free_cells, perimeter_cells) = check_scorable(ideal)?;
     let nan =
         (0..map.data.len()).find(|&i| map.data[i].is_nan() && ideal_value(ideal.data[i]).is_some());
     if let Some(i) = nan {

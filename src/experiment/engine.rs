@@ -267,6 +267,7 @@ impl Plan {
         let arena = Arena::load(&settings.arena)?;
         let spec = settings.map.grid_spec(&arena)?;
         let ideal = arena.ideal_map(spec);
+        crate::evaluation::metrics::check_scorable(&ideal)?;
         let dist = perimeter_distances(&ideal);
         let pairs = settings.pairs.pairs(&arena, spec, PAIRS_STREAM)?;
         let oracle = if settings.routes {
@@ -402,6 +403,19 @@ impl Plan {
             )
             .map(|_| ())
     }
+
+    /// Checks the bytes `units` units hold at once, before any model is
+    /// loaded: for each unit running concurrently (`threads`, or all
+    /// cores, but not more than there are units), the layers of every
+    /// (rule, prior) it fuses ([`super::check_layers`]).
+    pub fn check_memory(&self, units: usize, threads: Option<usize>) -> Result<()> {
+        let schemes = self.settings.priors.len() * self.settings.rules.len();
+        let concurrent = threads
+            .unwrap_or_else(rayon::current_num_threads)
+            .min(units)
+            .max(1);
+        super::check_layers(self.spec, schemes, concurrent)
+    }
 }
 
 /// Runs the units of `units` that `shard` owns (all if `None`), on
@@ -421,6 +435,7 @@ pub fn run<M: InverseModel + Sync>(
         .copied()
         .collect();
     let schemes = plan.schemes(model.base_rate())?;
+    plan.check_memory(mine.len(), threads)?;
     let total: usize = mine.iter().map(|u| u.regime.iterations).sum();
     progress.start(total as u64, "sweep");
     let work = || -> Vec<Result<SweepOutput>> {

@@ -92,6 +92,17 @@ const REFUSED_BY_PERSISTENCE: [(&str, &str); 3] = [
     ("map.pose", "is set per run by the top-level `pose` list"),
 ];
 
+/// The config keys experiment `name` refuses, with why: keys it would
+/// ignore (its axes set them per run), which `config.json` leaves out too.
+fn refused_keys(name: &str) -> &'static [(&'static str, &'static str)] {
+    match name {
+        "regimes" => &REFUSED_BY_REGIMES,
+        "persistence" => &REFUSED_BY_PERSISTENCE,
+        "navigation" => &REFUSED_BY_NAVIGATION,
+        _ => &REFUSED,
+    }
+}
+
 impl Experiment {
     /// The experiment `name` (`table2`, `frontier`, `regimes`) with the
     /// config read from `path` over its defaults (every key optional), or
@@ -106,12 +117,13 @@ impl Experiment {
                 |p| io::read_config(p, &T::default(), &[], refused),
             )
         }
+        let refused = refused_keys(name);
         Ok(match name {
-            "table2" => Experiment::Table2(read(path, &REFUSED)?),
-            "frontier" => Experiment::Frontier(read(path, &REFUSED)?),
-            "regimes" => Experiment::Regimes(read(path, &REFUSED_BY_REGIMES)?),
-            "persistence" => Experiment::Persistence(read(path, &REFUSED_BY_PERSISTENCE)?),
-            "navigation" => Experiment::Navigation(read(path, &REFUSED_BY_NAVIGATION)?),
+            "table2" => Experiment::Table2(read(path, refused)?),
+            "frontier" => Experiment::Frontier(read(path, refused)?),
+            "regimes" => Experiment::Regimes(read(path, refused)?),
+            "persistence" => Experiment::Persistence(read(path, refused)?),
+            "navigation" => Experiment::Navigation(read(path, refused)?),
             _ => {
                 return Err(Error::invalid(format!(
                     "no Khepera experiment `{name}` (table2, frontier, regimes, persistence, navigation)"
@@ -198,11 +210,9 @@ impl Study {
             Some(p) => e.in_file(p),
             None => e,
         };
-        if seeds == 0 {
-            return Err(Error::invalid(format!("{seeds_flag} must be at least 1")));
-        }
+        let n = crate::support::limits::check_seeds(seeds_flag, seeds)?;
         let plan = Plan::new(experiment.settings().map_err(in_config)?).map_err(in_config)?;
-        let seeds: Vec<u64> = (1..=seeds as u64).collect();
+        let seeds: Vec<u64> = (1..=n).collect();
         plan.check_work(&seeds, seeds_flag)?;
         Ok(Study {
             experiment,
@@ -221,6 +231,13 @@ impl Study {
 
     pub fn seeds(&self) -> &[u64] {
         &self.seeds
+    }
+
+    /// Checks the memory of running on `threads` threads (see
+    /// [`Plan::check_memory`]) before any model is loaded.
+    pub fn check_memory(&self, threads: Option<usize>) -> Result<()> {
+        self.plan
+            .check_memory(self.plan.units(&self.seeds).len(), threads)
     }
 
     /// The units of `shard` (all if `None`) on `threads` threads.
@@ -304,6 +321,17 @@ impl Study {
             .experiment
             .config_value()
             .map_err(|e| Error::invalid(format!("cannot encode the config: {e}")))?;
+        // Only what was used: the keys the axes set per run are left out.
+        for (key, _) in refused_keys(self.experiment.name()) {
+            let (parent, last) = key.rsplit_once('.').unwrap_or(("", key));
+            let table = parent
+                .split('.')
+                .filter(|p| !p.is_empty())
+                .try_fold(&mut v, |at, part| at.get_mut(part));
+            if let Some(serde_json::Value::Object(m)) = table {
+                m.remove(last);
+            }
+        }
         v["ir_profile_sha256"] = self.plan.settings().map.profile()?.hash().into();
         v["model_base_rate"] = base_rate.into();
         Ok(v)
@@ -436,6 +464,7 @@ pub fn merge(dir: &Path) -> Result<Merged> {
         .map(|u| (u.regime, u.seed))
         .collect();
     let mut coverage = Vec::new();
+    let mut owner: std::collections::HashMap<String, PathBuf> = std::collections::HashMap::new();
     for (folder, info) in &folders {
         let rows_file = folder.join(ROWS_FILE);
         let rows = read_unit_rows(&rows_file)?;
@@ -447,7 +476,15 @@ pub fn merge(dir: &Path) -> Result<Merged> {
                 "other start/goal pairs than shard 1's",
             ));
         }
-        files.extend(info.files.iter().map(|f| (folder.clone(), f.clone())));
+        for f in &info.files {
+            if let Some(other) = owner.insert(f.clone(), folder.clone()) {
+                return Err(Error::format(
+                    folder.join(INFO_FILE),
+                    format!("lists `{f}`, which {} lists too", other.display()),
+                ));
+            }
+            files.push((folder.clone(), f.clone()));
+        }
         if study.plan.settings().coverage_every > 0 {
             coverage.extend(read_coverage(&folder.join(COVERAGE_FILE), &units)?);
         }

@@ -76,3 +76,37 @@ pub fn check_unique<T: PartialEq>(
         None => Ok(()),
     }
 }
+
+/// Bytes per grid cell an experiment holds once, whatever runs: the ideal
+/// map, its distances, the oracle routes' search arrays and the maps kept
+/// for the output.
+const SHARED_BYTES_PER_CELL: u64 = 128;
+
+/// Bytes per grid cell each concurrent unit holds per map it fuses
+/// (evidence, probabilities and its checkpoint copy). table2 (8 maps) at
+/// 1.5–2.5 mm peaked at 270–280 bytes per cell on one thread and 160 more
+/// per extra thread (measured 2026-12-17); 128 + 8 × 24 = 320 and
+/// 8 × 24 = 192 bound those.
+const UNIT_BYTES_PER_CELL_AND_MAP: u64 = 24;
+
+/// Checks, against the memory limit ([`crate::support::limits`]), the
+/// bytes of an experiment on grid `spec` that runs `concurrent` units at
+/// once, each fusing `maps` maps.
+pub fn check_layers(
+    spec: crate::world::grid::GridSpec,
+    maps: usize,
+    concurrent: usize,
+) -> Result<()> {
+    let per_cell = (maps as u64)
+        .checked_mul(UNIT_BYTES_PER_CELL_AND_MAP)
+        .and_then(|b| b.checked_mul(concurrent as u64))
+        .and_then(|b| b.checked_add(SHARED_BYTES_PER_CELL))
+        .unwrap_or(u64::MAX);
+    let what = format!(
+        "{} × {} cells of {} m × ({SHARED_BYTES_PER_CELL} + {maps} map(s) × {UNIT_BYTES_PER_CELL_AND_MAP} × {concurrent} concurrent run(s)) bytes",
+        spec.width, spec.height, spec.resolution
+    );
+    crate::support::limits::current()
+        .memory(&what, &[spec.width as u64, spec.height as u64, per_cell])
+        .map(|_| ())
+}

@@ -7,6 +7,7 @@ use crate::planning::astar::{astar_with, route_length_m, Connectivity, PlanOptio
 use crate::planning::routes::Pair;
 use crate::support::error::{Error, Result};
 use crate::world::arena::Arena;
+use crate::world::geometry::Vec2;
 use crate::world::grid::{Grid, GridSpec};
 use rand::Rng;
 use serde::{Deserialize, Serialize};
@@ -165,6 +166,26 @@ impl PairsConfig {
                 if pairs.is_empty() {
                     return Err(Error::format(f, "no pairs in the file"));
                 }
+                crate::support::limits::current()
+                    .check(
+                        crate::support::limits::Quantity::Pairs,
+                        "pairs",
+                        pairs.len(),
+                    )
+                    .map_err(|e| Error::format(f, format!("`pairs.file`: {e}")))?;
+                for (k, pair) in pairs.iter().enumerate() {
+                    for (end, p) in [("start", pair.start), ("goal", pair.goal)] {
+                        check_end(arena, spec, Vec2::new(p[0], p[1])).map_err(|why| {
+                            Error::format(
+                                f,
+                                format!(
+                                    "`pairs.file` pair {k}: the {end} ({}, {}) {why} (pairs written for another arena?)",
+                                    p[0], p[1]
+                                ),
+                            )
+                        })?;
+                    }
+                }
                 Ok(pairs)
             }
             None => generate_pairs(
@@ -175,6 +196,28 @@ impl PairsConfig {
             ),
         }
     }
+}
+
+/// Why point `p` cannot be a route's end in `arena` on the grid `spec`:
+/// off the grid, or inside an obstacle or outside the walls.
+fn check_end(arena: &Arena, spec: GridSpec, p: Vec2) -> std::result::Result<(), String> {
+    if spec.cell_of(p).is_none() {
+        return Err(format!(
+            "is off the map of `{}`, which covers [{}, {}] x [{}, {}]",
+            arena.name,
+            spec.origin.x,
+            spec.origin.x + spec.width as f64 * spec.resolution,
+            spec.origin.y,
+            spec.origin.y + spec.height as f64 * spec.resolution
+        ));
+    }
+    if arena.is_occupied(p) {
+        return Err(format!(
+            "lies inside an obstacle (or outside the walls) of arena `{}`",
+            arena.name
+        ));
+    }
+    Ok(())
 }
 
 #[cfg(test)]

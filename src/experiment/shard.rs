@@ -62,6 +62,31 @@ pub const ROWS_FILE: &str = "rows.csv";
 
 /// The shard folders `shard-I-of-N` in `dir`, checked to be all N of one
 /// sweep, in shard order, with their `sweep.json`.
+/// The files in the subfolders of `folder` (not its own files), as
+/// `/`-separated paths relative to it.
+fn files_below(folder: &Path) -> Result<Vec<String>> {
+    let mut out = Vec::new();
+    let mut stack: Vec<(PathBuf, String)> = Vec::new();
+    for e in std::fs::read_dir(folder).map_err(|e| Error::io(folder, e))? {
+        let e = e.map_err(|e| Error::io(folder, e))?;
+        if e.path().is_dir() {
+            stack.push((e.path(), e.file_name().to_string_lossy().into_owned()));
+        }
+    }
+    while let Some((dir, rel)) = stack.pop() {
+        for e in std::fs::read_dir(&dir).map_err(|e| Error::io(&dir, e))? {
+            let e = e.map_err(|e| Error::io(&dir, e))?;
+            let name = format!("{rel}/{}", e.file_name().to_string_lossy());
+            if e.path().is_dir() {
+                stack.push((e.path(), name));
+            } else {
+                out.push(name);
+            }
+        }
+    }
+    Ok(out)
+}
+
 pub fn find_shards<E>(dir: &Path) -> Result<Vec<(PathBuf, ShardInfo<E>)>>
 where
     E: serde::de::DeserializeOwned + PartialEq,
@@ -122,6 +147,18 @@ where
                 return Err(Error::format(
                     folder.join(INFO_FILE),
                     format!("lists `{f}`, which the shard folder no longer holds"),
+                ));
+            }
+        }
+        // And the other way: every file of the shard's subfolders (its
+        // maps and routes) is listed, so an edited list cannot drop one.
+        let listed: std::collections::HashSet<&str> =
+            info.files.iter().map(String::as_str).collect();
+        for f in files_below(&folder)? {
+            if !listed.contains(f.as_str()) {
+                return Err(Error::format(
+                    folder.join(INFO_FILE),
+                    format!("does not list `{f}`, which the shard folder holds (an edited shard?)"),
                 ));
             }
         }

@@ -464,7 +464,10 @@ pub fn run_table1(
     }
     let arena = Arena::load(&config.arena)?;
     let spec = arena.checked_grid_spec("resolution", config.resolution, config.margin_cells)?;
+    // Seeds run one after another; every method fuses under every prior.
+    super::check_layers(spec, config.methods.len() * config.priors.len(), 1)?;
     let ideal = arena.ideal_map(spec);
+    crate::evaluation::metrics::check_scorable(&ideal)?;
     let pairs = config.pairs.pairs(&arena, spec, stream::TABLE1_PAIRS)?;
     let dist = perimeter_distances(&ideal);
     let planner = Planner::Paper(PlanOptions::connected(config.connectivity));

@@ -113,6 +113,13 @@ pub struct MapConfig {
     pub ir_profile: Option<String>,
 }
 
+/// Bytes one mapping run holds per cell of its grid, all layers together
+/// (evidence, probabilities, observed flags, ideal map, distances,
+/// coverage, the CSV and PNG being written): peak RSS of `irmodel map`
+/// at 0.7–1 mm, less that of a 5 mm map, was 75–87 bytes per cell
+/// (measured 2026-12-17), rounded up.
+pub const MAP_BYTES_PER_CELL: u64 = 96;
+
 /// Default K of `--calibrate-every`: every 50 iterations (about 0.5 m of travel).
 pub const DEFAULT_CALIBRATE_EVERY: usize = 50;
 
@@ -136,11 +143,21 @@ impl MapConfig {
     }
 
     /// The map's grid on `arena`, after [`MapConfig::validate`]; its size is
-    /// checked ([`Arena::checked_grid_spec`]), so callers can refuse bad
-    /// settings before loading or training a model.
+    /// checked ([`Arena::checked_grid_spec`]) and so are the bytes of all
+    /// the layers a run holds ([`MAP_BYTES_PER_CELL`]), so callers can
+    /// refuse bad settings before loading or training a model.
     pub fn grid_spec(&self, arena: &Arena) -> Result<GridSpec> {
         self.validate()?;
-        arena.checked_grid_spec("resolution", self.resolution, self.margin_cells)
+        let spec = arena.checked_grid_spec("resolution", self.resolution, self.margin_cells)?;
+        let what = format!(
+            "map of `{}` at `resolution` {} m ({} × {} cells × {MAP_BYTES_PER_CELL} bytes of layers)",
+            arena.name, self.resolution, spec.width, spec.height
+        );
+        crate::support::limits::current().memory(
+            &what,
+            &[spec.width as u64, spec.height as u64, MAP_BYTES_PER_CELL],
+        )?;
+        Ok(spec)
     }
 }
 

@@ -47,9 +47,33 @@ pub fn read_curve(dir: &Path) -> Result<Vec<(usize, f64)>> {
             )
         };
         let (s, m) = line.split_once(',').ok_or_else(bad)?;
-        curve.push((
-            s.trim().parse().map_err(|_| bad())?,
-            m.trim().parse().map_err(|_| bad())?,
+        let step: usize = s.trim().parse().map_err(|_| bad())?;
+        let mse: f64 = m.trim().parse().map_err(|_| bad())?;
+        if !(mse.is_finite() && mse >= 0.0) {
+            return Err(Error::format(
+                &csv_path,
+                format!(
+                    "line {}: block_mse must be a finite number >= 0, got `{}`",
+                    i + 1,
+                    m.trim()
+                ),
+            ));
+        }
+        if curve.last().is_some_and(|&(prev, _)| step <= prev) {
+            return Err(Error::format(
+                &csv_path,
+                format!(
+                    "line {}: step {step} does not follow the previous line's",
+                    i + 1
+                ),
+            ));
+        }
+        curve.push((step, mse));
+    }
+    if curve.is_empty() {
+        return Err(Error::format(
+            &csv_path,
+            "no rows after the header (training writes at least one step,block_mse row)",
         ));
     }
     Ok(curve)

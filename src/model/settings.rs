@@ -129,6 +129,12 @@ impl TrainConfig {
         if self.max_steps == 0 {
             return bad("max_steps", "must be at least 1", "0".into());
         }
+        crate::support::limits::current().check_field(
+            crate::support::limits::Quantity::TrainingSamples,
+            "max_steps",
+            "(one sample per step): ",
+            self.max_steps,
+        )?;
         if !(0.0..1.0).contains(&self.validation_fraction) {
             return bad(
                 "validation_fraction",
@@ -219,6 +225,12 @@ impl ReferenceConfig {
         if self.steps == 0 || self.measure_every == 0 {
             return bad("steps and measure_every must be at least 1".into());
         }
+        crate::support::limits::current().check_field(
+            crate::support::limits::Quantity::TrainingSamples,
+            "steps",
+            &format!("{} × batch {}: ", self.steps, self.batch),
+            crate::support::limits::Size::product(&[self.steps as u64, self.batch as u64]),
+        )?;
         if !(self.learning_rate > 0.0 && self.learning_rate <= 1.0) {
             return bad(format!(
                 "learning_rate {} must be in (0, 1]",

@@ -98,7 +98,10 @@ pub fn require_non_negative(field: &str, value: f64) -> Result<()> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(Error::field(field, format!("must be >= 0, got {value}")))
+        Err(Error::field(
+            field,
+            format!("must be >= 0, got {}", short_number(value)),
+        ))
     }
 }
 
@@ -109,7 +112,79 @@ pub fn require_positive(field: &str, value: f64, unit: &str) -> Result<()> {
     } else {
         Err(Error::field(
             field,
-            format!("must be a positive number{unit}, got {value}"),
+            format!(
+                "must be a positive number{unit}, got {}",
+                short_number(value)
+            ),
         ))
+    }
+}
+
+/// A number as messages print it: as Rust prints it when that is short,
+/// in short scientific form (`1e308`, `-2.5e-12`) when plain digits would
+/// be long. Non-finite values print as `NaN`, `inf`, `-inf`.
+pub fn short_number(value: f64) -> String {
+    let plain = format!("{value}");
+    if plain.len() <= 12 || !value.is_finite() {
+        return plain;
+    }
+    let sci = format!("{value:e}");
+    if sci.len() < plain.len() {
+        sci
+    } else {
+        plain
+    }
+}
+
+/// `text` with every number of more than 20 digits (longer than any u64;
+/// what `{}` makes of `1e308` or `1e-300`) rewritten by [`short_number`],
+/// so that no message prints hundreds of digits whatever formatted it.
+pub fn shorten_long_numbers(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < b.len() {
+        let starts_number = b[i].is_ascii_digit() && (i == 0 || !b[i - 1].is_ascii_alphanumeric());
+        if !starts_number {
+            let c = text[i..].chars().next().unwrap_or(' ');
+            out.push(c);
+            i += c.len_utf8();
+            continue;
+        }
+        let mut j = i;
+        while j < b.len()
+            && (b[j].is_ascii_digit()
+                || b[j] == b'.' && b.get(j + 1).is_some_and(u8::is_ascii_digit))
+        {
+            j += 1;
+        }
+        let token = &text[i..j];
+        let digits = token.bytes().filter(u8::is_ascii_digit).count();
+        match token.parse::<f64>() {
+            Ok(v) if digits > 20 => out.push_str(&short_number(v)),
+            _ => out.push_str(token),
+        }
+        i = j;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_numbers_are_shortened() {
+        assert_eq!(short_number(1e308), "1e308");
+        assert_eq!(short_number(0.25), "0.25");
+        assert_eq!(short_number(-2.5e-12), "-2.5e-12");
+        let huge = format!("got {}, limit 18446744073709551615", 1e308);
+        assert_eq!(
+            shorten_long_numbers(&huge),
+            "got 1e308, limit 18446744073709551615"
+        );
+        let tiny = format!("`resolution` = {} m (x2)", 1e-300);
+        assert_eq!(shorten_long_numbers(&tiny), "`resolution` = 1e-300 m (x2)");
+        assert_eq!(shorten_long_numbers("R0..R7, -3.5 ü"), "R0..R7, -3.5 ü");
     }
 }

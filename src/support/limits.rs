@@ -19,6 +19,10 @@
 //! | start/goal pairs of an experiment | 10 000 | `IRMODEL_MAX_PAIRS` | the paper plans 30; each pair costs up to 200 A* searches to draw |
 //! | vertices of one polygon obstacle | 10 000 | `IRMODEL_MAX_POLYGON_VERTICES` | the self-intersection check is quadratic (5·10^7 edge pairs at the limit) |
 //! | bytes of one input file | 2^28 = 256 MiB | `IRMODEL_MAX_INPUT_BYTES` | a 2^26-cell binary PGM with 16-bit pixels is 128 MiB |
+//! | bytes of the arrays one run holds (all grid layers of all concurrent runs, a fit's Jacobian, a table's rows) | 2^30 = 1 GiB | `IRMODEL_MAX_MEMORY_BYTES` | a map run holds about 96 bytes per cell (11 M cells at the limit: the 1 m × 0.8 m arena at 0.27 mm); work that would not fit in a small machine's memory is refused before it starts, not aborted midway |
+//! | seeds of one experiment | 10 000 | `IRMODEL_MAX_SEEDS` | the paper averages 5 runs, our experiments 5–10; each seed is a full robot run per regime |
+//! | worker threads | 8 × the cores | `IRMODEL_MAX_THREADS` | more threads than cores only add stacks and switching; results never depend on the count |
+//! | training samples of one run (steps × batch) | 2^30 ≈ 1.07 · 10^9 | `IRMODEL_MAX_TRAINING_SAMPLES` | 350× the default 3 · 10^6 online steps (about 9 h at 34 000 steps/s); the reference network's 256-sample Adam steps count 256 each |
 //!
 //! Ranges that are not about size but rule out meaningless values live
 //! here too: [`RESOLUTION_M`] for any cell side, [`MAX_COORDINATE_M`] for
@@ -56,11 +60,15 @@ pub enum Quantity {
     Pairs,
     PolygonVertices,
     InputBytes,
+    MemoryBytes,
+    Seeds,
+    Threads,
+    TrainingSamples,
 }
 
 impl Quantity {
     /// Every quantity, in the order of the table above.
-    pub const ALL: [Quantity; 8] = [
+    pub const ALL: [Quantity; 12] = [
         Quantity::GridCells,
         Quantity::LocalCells,
         Quantity::Updates,
@@ -69,6 +77,10 @@ impl Quantity {
         Quantity::Pairs,
         Quantity::PolygonVertices,
         Quantity::InputBytes,
+        Quantity::MemoryBytes,
+        Quantity::Seeds,
+        Quantity::Threads,
+        Quantity::TrainingSamples,
     ];
 
     /// The environment variable that sets this limit.
@@ -82,6 +94,10 @@ impl Quantity {
             Quantity::Pairs => "IRMODEL_MAX_PAIRS",
             Quantity::PolygonVertices => "IRMODEL_MAX_POLYGON_VERTICES",
             Quantity::InputBytes => "IRMODEL_MAX_INPUT_BYTES",
+            Quantity::MemoryBytes => "IRMODEL_MAX_MEMORY_BYTES",
+            Quantity::Seeds => "IRMODEL_MAX_SEEDS",
+            Quantity::Threads => "IRMODEL_MAX_THREADS",
+            Quantity::TrainingSamples => "IRMODEL_MAX_TRAINING_SAMPLES",
         }
     }
 
@@ -94,7 +110,10 @@ impl Quantity {
             Quantity::DatasetRows => "rows",
             Quantity::Pairs => "pairs",
             Quantity::PolygonVertices => "vertices",
-            Quantity::InputBytes => "bytes",
+            Quantity::InputBytes | Quantity::MemoryBytes => "bytes",
+            Quantity::Seeds => "seeds",
+            Quantity::Threads => "threads",
+            Quantity::TrainingSamples => "samples",
         }
     }
 }
@@ -110,6 +129,10 @@ pub struct Limits {
     pub pairs: u64,
     pub polygon_vertices: u64,
     pub input_bytes: u64,
+    pub memory_bytes: u64,
+    pub seeds: u64,
+    pub threads: u64,
+    pub training_samples: u64,
 }
 
 impl Default for Limits {
@@ -123,6 +146,10 @@ impl Default for Limits {
             pairs: 10_000,
             polygon_vertices: 10_000,
             input_bytes: 1 << 28,
+            memory_bytes: 1 << 30,
+            seeds: 10_000,
+            threads: 8 * cores().max(1),
+            training_samples: 1 << 30,
         }
     }
 }
@@ -175,6 +202,10 @@ impl Limits {
             Quantity::Pairs => self.pairs,
             Quantity::PolygonVertices => self.polygon_vertices,
             Quantity::InputBytes => self.input_bytes,
+            Quantity::MemoryBytes => self.memory_bytes,
+            Quantity::Seeds => self.seeds,
+            Quantity::Threads => self.threads,
+            Quantity::TrainingSamples => self.training_samples,
         }
     }
 
@@ -188,6 +219,10 @@ impl Limits {
             Quantity::Pairs => &mut self.pairs,
             Quantity::PolygonVertices => &mut self.polygon_vertices,
             Quantity::InputBytes => &mut self.input_bytes,
+            Quantity::MemoryBytes => &mut self.memory_bytes,
+            Quantity::Seeds => &mut self.seeds,
+            Quantity::Threads => &mut self.threads,
+            Quantity::TrainingSamples => &mut self.training_samples,
         }
     }
 
@@ -236,6 +271,30 @@ impl Limits {
         }
     }
 
+    /// Checks the bytes of the product of `factors` (cells × bytes per
+    /// cell × concurrent runs, say) against the memory limit.
+    pub fn memory(&self, what: &str, factors: &[u64]) -> Result<usize> {
+        self.check(Quantity::MemoryBytes, what, Size::product(factors))
+    }
+
+    /// As [`Limits::check`], the error naming config field `field` (so the
+    /// command layer can rename it to its flag), `detail` after it.
+    pub fn check_field(
+        &self,
+        q: Quantity,
+        field: &str,
+        detail: &str,
+        value: impl Into<Size>,
+    ) -> Result<usize> {
+        self.check(q, "", value).map_err(|e| {
+            let message = e.to_string();
+            Error::field(
+                field,
+                format!("{detail}{}", message.trim_start_matches(": ")),
+            )
+        })
+    }
+
     /// Checks a `width × height` grid; returns the number of cells.
     pub fn grid(&self, what: &str, width: u64, height: u64) -> Result<usize> {
         if width == 0 || height == 0 {
@@ -249,6 +308,31 @@ impl Limits {
             Size::product(&[width, height]),
         )
     }
+}
+
+/// The cores this process may use (1 if the system cannot tell).
+pub fn cores() -> u64 {
+    std::thread::available_parallelism().map_or(1, |n| n.get() as u64)
+}
+
+/// Checks a worker-thread count given as `flag` (at least 1, within the
+/// thread limit); returns it.
+pub fn check_threads(flag: &str, threads: usize) -> Result<usize> {
+    if threads == 0 {
+        return Err(Error::invalid(format!("{flag} must be at least 1")));
+    }
+    current().check(Quantity::Threads, flag, threads)
+}
+
+/// Checks a seed count given as `flag` (at least 1, within the seed
+/// limit) before the seeds are listed; returns it.
+pub fn check_seeds(flag: &str, seeds: usize) -> Result<u64> {
+    if seeds == 0 {
+        return Err(Error::invalid(format!("{flag} must be at least 1")));
+    }
+    current()
+        .check(Quantity::Seeds, flag, seeds)
+        .map(|n| n as u64)
 }
 
 static CURRENT: OnceLock<Limits> = OnceLock::new();

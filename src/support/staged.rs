@@ -12,6 +12,9 @@
 //! back; a leftover `<out>.prev` beside a complete `<out>` is removed, and
 //! so are staging folders of processes that no longer run.
 //!
+//! Files outside any folder that form one result (a profile and its PNG)
+//! are staged and swapped in together by [`StagedFiles`].
+//!
 //! Safety: a folder is only ever replaced if it is empty or carries the
 //! marker file [`MARKER`] that every staged folder gets, so `--out .` or
 //! `--out ~/Documents` can never delete a folder irmodel did not write.
@@ -184,10 +187,124 @@ impl Drop for StagedDir {
     }
 }
 
+/// Several files outside any `--out` folder that are one result (a
+/// profile and its PNG): each is written to a staging sibling
+/// (`.<name>.staged-<pid>`) by [`StagedFiles::stage`]; only when all are
+/// written does [`StagedFiles::commit`] rename them into place, and if a
+/// rename fails the files already swapped get their old versions back.
+/// A run that fails before the commit leaves every file as it was.
+#[derive(Debug, Default)]
+pub struct StagedFiles {
+    /// (final path, staging path) of each file, in staging order.
+    files: Vec<(PathBuf, PathBuf)>,
+    done: bool,
+}
+
+impl StagedFiles {
+    pub fn new() -> StagedFiles {
+        StagedFiles::default()
+    }
+
+    /// The staging path to write `path`'s new content to.
+    pub fn stage(&mut self, path: &Path) -> Result<PathBuf> {
+        let name = path
+            .file_name()
+            .ok_or_else(|| Error::invalid(format!("{}: not a file path", path.display())))?;
+        let mut staged = std::ffi::OsString::from(".");
+        staged.push(name);
+        staged.push(format!(".staged-{}", std::process::id()));
+        let staged = path.with_file_name(staged);
+        self.files.push((path.to_path_buf(), staged.clone()));
+        Ok(staged)
+    }
+
+    /// Renames every staged file into place (see the type's docs).
+    pub fn commit(mut self) -> Result<()> {
+        let backup = |p: &Path| sibling(p, &format!(".prev-{}", std::process::id()));
+        let mut swapped: Vec<(PathBuf, bool)> = Vec::new();
+        let mut result = Ok(());
+        for (path, staged) in &self.files {
+            let had_old = path.is_file();
+            let step = (|| {
+                if had_old {
+                    fs::rename(path, backup(path))?;
+                }
+                fs::rename(staged, path)
+            })();
+            if let Err(e) = step {
+                if had_old && !path.exists() {
+                    let _ = fs::rename(backup(path), path);
+                }
+                result = Err(Error::io(path, e));
+                break;
+            }
+            swapped.push((path.clone(), had_old));
+        }
+        if result.is_err() {
+            for (path, had_old) in swapped.iter().rev() {
+                let _ = fs::remove_file(path);
+                if *had_old {
+                    let _ = fs::rename(backup(path), path);
+                }
+            }
+            return result;
+        }
+        self.done = true;
+        for (path, had_old) in &swapped {
+            if *had_old {
+                let _ = fs::remove_file(backup(path));
+            }
+        }
+        Ok(())
+    }
+}
+
+impl Drop for StagedFiles {
+    /// Files staged but not committed are removed.
+    fn drop(&mut self) {
+        if !self.done {
+            for (_, staged) in &self.files {
+                let _ = fs::remove_file(staged);
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use std::collections::BTreeMap;
+
+    #[test]
+    fn staged_files_swap_in_together_or_not_at_all() {
+        let dir = tempfile::tempdir().unwrap();
+        let (a, b) = (dir.path().join("p.toml"), dir.path().join("p.png"));
+        fs::write(&a, "old a").unwrap();
+        fs::write(&b, "old b").unwrap();
+        {
+            let mut s = StagedFiles::new();
+            fs::write(s.stage(&a).unwrap(), "new a").unwrap();
+            let _ = s.stage(&b).unwrap(); // never written: the run failed
+        }
+        assert_eq!(fs::read_to_string(&a).unwrap(), "old a");
+        assert_eq!(
+            fs::read_dir(dir.path()).unwrap().count(),
+            2,
+            "no staging file left"
+        );
+        let mut s = StagedFiles::new();
+        fs::write(s.stage(&a).unwrap(), "new a").unwrap();
+        let _ = s.stage(&b).unwrap(); // staged path missing: the rename fails
+        assert!(s.commit().is_err());
+        assert_eq!(fs::read_to_string(&a).unwrap(), "old a");
+        assert_eq!(fs::read_to_string(&b).unwrap(), "old b");
+        let mut s = StagedFiles::new();
+        fs::write(s.stage(&a).unwrap(), "new a").unwrap();
+        fs::write(s.stage(&b).unwrap(), "new b").unwrap();
+        s.commit().unwrap();
+        assert_eq!(fs::read_to_string(&b).unwrap(), "new b");
+        assert_eq!(fs::read_dir(dir.path()).unwrap().count(), 2);
+    }
 
     /// Every file under `dir` with its bytes.
     fn snapshot(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {

@@ -7,54 +7,74 @@ use crate::support::error::{Error, Result};
 use std::collections::HashMap;
 use std::path::Path;
 
-/// A parsed table: the header's column names and each data record with
-/// its line number (blank lines and `#` comment lines are skipped).
-pub struct Table {
+/// A table being read: the header's column names, then the data records
+/// one at a time with their line numbers (blank lines and `#` comment
+/// lines are skipped), so that reading holds one record, not the whole
+/// table.
+pub struct Table<'a> {
     pub header: Vec<String>,
-    pub rows: Vec<(usize, Vec<String>)>,
+    path: &'a Path,
+    reader: csv::Reader<&'a [u8]>,
 }
 
-/// Splits CSV `text` into a header and records; a record whose column
-/// count differs from the header's is refused with its line.
-pub fn parse_table(path: &Path, text: &str) -> Result<Table> {
+/// Reads CSV `text`'s header; [`Table::records`] gives the rest.
+pub fn parse_table<'a>(path: &'a Path, text: &'a str) -> Result<Table<'a>> {
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
         .comment(Some(b'#'))
-        .trim(csv::Trim::All)
         .from_reader(text.as_bytes());
-    let mut header: Option<Vec<String>> = None;
-    let mut rows = Vec::new();
-    for rec in reader.records() {
-        let rec = rec.map_err(|e| {
-            let line = e.position().map(|p| p.line()).unwrap_or(0);
-            Error::format(path, format!("line {line}: {e}"))
-        })?;
-        let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
-        let fields: Vec<String> = rec.iter().map(str::to_string).collect();
-        match &header {
-            None => header = Some(fields),
-            Some(h) if fields.len() != h.len() => {
+    let mut first = csv::StringRecord::new();
+    let found = reader
+        .read_record(&mut first)
+        .map_err(|e| record_error(path, &e))?;
+    if !found {
+        return Err(Error::format(path, "empty file: no header line"));
+    }
+    Ok(Table {
+        header: first.iter().map(|h| h.trim().to_string()).collect(),
+        path,
+        reader,
+    })
+}
+
+fn record_error(path: &Path, e: &csv::Error) -> Error {
+    let line = e.position().map(|p| p.line()).unwrap_or(0);
+    Error::format(path, format!("line {line}: {e}"))
+}
+
+impl<'a> Table<'a> {
+    /// The data records in file order, each with its line; a record whose
+    /// column count differs from the header's is refused with its line.
+    pub fn records(self) -> impl Iterator<Item = Result<(usize, csv::StringRecord)>> + 'a {
+        let Table {
+            header,
+            path,
+            reader,
+        } = self;
+        reader.into_records().map(move |rec| {
+            let rec = rec.map_err(|e| record_error(path, &e))?;
+            let line = rec.position().map(|p| p.line() as usize).unwrap_or(0);
+            if rec.len() != header.len() {
                 return Err(Error::format(
                     path,
                     format!(
                         "line {line}: expected {} columns ({}), got {}",
-                        h.len(),
-                        h.join(","),
-                        fields.len()
+                        header.len(),
+                        header.join(","),
+                        rec.len()
                     ),
-                ))
+                ));
             }
-            Some(_) => rows.push((line, fields)),
-        }
+            Ok((line, rec))
+        })
     }
-    let header = header.ok_or_else(|| Error::format(path, "empty file: no header line"))?;
-    Ok(Table { header, rows })
 }
 
 /// A finite number in column `name`.
 pub fn number(path: &Path, line: usize, name: &str, s: &str) -> Result<f64> {
-    s.parse::<f64>()
+    s.trim()
+        .parse::<f64>()
         .ok()
         .filter(|v| v.is_finite())
         .ok_or_else(|| {
@@ -70,7 +90,7 @@ pub fn number(path: &Path, line: usize, name: &str, s: &str) -> Result<f64> {
 
 /// An integer in `0..=max` in column `name` (written as `12` or `12.0`).
 pub fn whole(path: &Path, line: usize, name: &str, s: &str, max: f64) -> Result<f64> {
-    match s.parse::<f64>() {
+    match s.trim().parse::<f64>() {
         Ok(v) if v.fract() == 0.0 && (0.0..=max).contains(&v) => Ok(v),
         _ => Err(Error::format(
             path,

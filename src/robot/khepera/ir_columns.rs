@@ -13,7 +13,7 @@ pub const IR_COLUMNS: [&str; N_SENSORS] = ["ir0", "ir1", "ir2", "ir3", "ir4", "i
 pub fn readings(
     path: &Path,
     line: usize,
-    fields: &[String],
+    fields: &csv::StringRecord,
     columns: &[usize; N_SENSORS],
 ) -> Result<IrReading> {
     let mut ir = [0u16; N_SENSORS];

@@ -98,6 +98,29 @@ impl Default for RobotParams {
 }
 
 /// Parses `X,Y,THETA_DEG` (metres, degrees CCW from +x).
+/// Why the robot cannot stand at `p` in `arena`, in the words every
+/// command uses: its centre lies outside the arena, or its body (Ø 55 mm)
+/// overlaps an obstacle or wall.
+pub fn body_fits(
+    arena: &crate::world::arena::Arena,
+    p: crate::world::geometry::Vec2,
+) -> std::result::Result<(), String> {
+    let [w, h] = arena.size;
+    if !(p.x > 0.0 && p.y > 0.0 && p.x < w && p.y < h) {
+        return Err(format!(
+            "({}, {}) lies outside the arena `{}` [0, {w}] x [0, {h}]",
+            p.x, p.y, arena.name
+        ));
+    }
+    if arena.disc_collides(p, BODY_RADIUS) {
+        return Err(format!(
+            "({}, {}): the robot's body (Ø 55 mm) overlaps an obstacle or wall of `{}`",
+            p.x, p.y, arena.name
+        ));
+    }
+    Ok(())
+}
+
 pub fn parse_pose(s: &str) -> crate::Result<Pose> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let nums: Option<Vec<f64>> = parts
