@@ -253,7 +253,8 @@ fn fixture() -> &'static Path {
         w("model-nocurve/curve.csv", b"step,block_mse\n");
         w("pairs-other.json", br#"[{"start": [4.75, 18.55], "goal": [1.0, 1.0]}]"#);
         t2("t2-otherpairs.toml", "[pairs]\nfile = \"pairs-other.json\"");
-        t2("t2-huge.toml", "[costmap]\npadding_m = 1e308");
+        t2("t2-huge.toml", "[pairs]\nmin_separation = 1e308");
+        t2("t2-frontier.toml", "[frontier]\nreach_m = 0.05");
         tmp
     })
     .path()
@@ -1149,6 +1150,18 @@ const CASES_22: &[Case] = &[
             "good-t2",
         ],
         "`map.iterations`",
+    ),
+    case(
+        "a section table2 never reads",
+        &[
+            "experiment",
+            "table2",
+            "--config",
+            "t2-frontier.toml",
+            "--out",
+            "good-t2",
+        ],
+        "`frontier` is read only when a run explores by frontier",
     ),
     // --- Messages.
     case(

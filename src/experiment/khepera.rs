@@ -118,7 +118,7 @@ impl Experiment {
             )
         }
         let refused = refused_keys(name);
-        Ok(match name {
+        let experiment = match name {
             "table2" => Experiment::Table2(read(path, refused)?),
             "frontier" => Experiment::Frontier(read(path, refused)?),
             "regimes" => Experiment::Regimes(read(path, refused)?),
@@ -129,7 +129,49 @@ impl Experiment {
                     "no Khepera experiment `{name}` (table2, frontier, regimes, persistence, navigation)"
                 )))
             }
-        })
+        };
+        // Sections only some settings read are refused where these do not.
+        if let Some(p) = path {
+            let text = io::read_string(p)?;
+            let table: toml::Table = io::parse_toml(p, &text)?;
+            let unused = experiment.unused_sections().map_err(|e| e.in_file(p))?;
+            let unused: Vec<(&str, &str)> = unused.iter().map(|(k, w)| (k.as_str(), *w)).collect();
+            io::refuse_keys(p, &text, &table, &unused)?;
+        }
+        Ok(experiment)
+    }
+
+    /// The config sections these settings never read, with why: the
+    /// frontier explorer's when no run explores by frontier, the costmap
+    /// planner's when it plans no route, the drive's when no route is
+    /// driven.
+    fn unused_sections(&self) -> Result<Vec<(String, &'static str)>> {
+        use crate::mapping::config::ExplorePolicy;
+        use crate::planning::routes::PlannerKind;
+        let s = self.settings()?;
+        let nested = self
+            .config_value()
+            .map_err(|e| Error::invalid(format!("cannot encode the config: {e}")))?
+            .get("map")
+            .is_some_and(serde_json::Value::is_object);
+        let mut out = Vec::new();
+        if !s.axes.explore.contains(&ExplorePolicy::Frontier) {
+            let key = if nested { "map.frontier" } else { "frontier" };
+            out.push((
+                key.to_string(),
+                "is read only when a run explores by frontier (`explore`)",
+            ));
+        }
+        if !(s.routes && s.planners.contains(&PlannerKind::Costmap)) {
+            out.push((
+                "costmap".to_string(),
+                "is read only by the `costmap` planner (`planners`)",
+            ));
+        }
+        if !s.routes {
+            out.push(("drive".to_string(), "is read only where routes are driven"));
+        }
+        Ok(out)
     }
 
     pub fn name(&self) -> &'static str {
@@ -321,8 +363,14 @@ impl Study {
             .experiment
             .config_value()
             .map_err(|e| Error::invalid(format!("cannot encode the config: {e}")))?;
-        // Only what was used: the keys the axes set per run are left out.
-        for (key, _) in refused_keys(self.experiment.name()) {
+        // Only what was used: the keys the axes set per run, and the
+        // sections these settings never read, are left out.
+        let unused = self.experiment.unused_sections()?;
+        let keys = refused_keys(self.experiment.name())
+            .iter()
+            .map(|(k, _)| *k)
+            .chain(unused.iter().map(|(k, _)| k.as_str()));
+        for key in keys {
             let (parent, last) = key.rsplit_once('.').unwrap_or(("", key));
             let table = parent
                 .split('.')

@@ -93,6 +93,34 @@ pub fn parse_toml<T: serde::de::DeserializeOwned>(path: &Path, text: &str) -> Re
     })
 }
 
+/// Refuses, with the file, the line and why, any key of `refused`
+/// (dotted paths such as `map.iterations`) that the TOML `table` read
+/// from `path` (text `text`) sets.
+pub fn refuse_keys(
+    path: &Path,
+    text: &str,
+    table: &toml::Table,
+    refused: &[(&str, &str)],
+) -> Result<()> {
+    for (key, why) in refused {
+        let mut at = Some(table);
+        let parts: Vec<&str> = key.split('.').collect();
+        for (i, part) in parts.iter().enumerate() {
+            let Some(v) = at.and_then(|t| t.get(*part)) else {
+                break;
+            };
+            if i + 1 == parts.len() {
+                return Err(Error::format(
+                    path,
+                    format!("{}`{key}` {why}", line_of_key(text, key)),
+                ));
+            }
+            at = v.as_table();
+        }
+    }
+    Ok(())
+}
+
 /// Reads a config file in TOML over `defaults`: every key the file gives
 /// replaces the default's (tables merge key by key, so a partial `[pairs]`
 /// keeps the experiment's other pair defaults), `renamed` maps old key
@@ -112,22 +140,7 @@ where
     use serde_json::Value;
     let text = read_string(path)?;
     let table: toml::Table = parse_toml(path, &text)?;
-    for (key, why) in refused {
-        let mut at = Some(&table);
-        let parts: Vec<&str> = key.split('.').collect();
-        for (i, part) in parts.iter().enumerate() {
-            let Some(v) = at.and_then(|t| t.get(*part)) else {
-                break;
-            };
-            if i + 1 == parts.len() {
-                return Err(Error::format(
-                    path,
-                    format!("{}`{key}` {why}", line_of_key(&text, key)),
-                ));
-            }
-            at = v.as_table();
-        }
-    }
+    refuse_keys(path, &text, &table, refused)?;
     if let Some(key) = non_finite_key(&table, "") {
         return Err(Error::format(
             path,
