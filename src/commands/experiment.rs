@@ -8,6 +8,7 @@ use crate::experiment::khepera::{merge, Experiment, Study};
 use crate::experiment::shard::Shard;
 use crate::experiment::table1::{run_table1, Table1Config};
 use crate::support::error::{Error, Result};
+use crate::support::limits;
 use crate::support::paths;
 use crate::support::staged::StagedDir;
 use clap::{Args, Subcommand};
@@ -92,7 +93,7 @@ fn table1(a: &RunArgs) -> Result<()> {
         .config
         .as_deref()
         .map_or_else(|| Ok(Table1Config::default()), Table1Config::load)?;
-    let n = crate::support::limits::check_seeds("--seeds", a.seeds)?;
+    let n = limits::check_count(limits::Quantity::Seeds, "--seeds", a.seeds)? as u64;
     config.check_work(n)?;
     let seeds: Vec<u64> = (1..=n).collect();
     let out = a
@@ -146,7 +147,7 @@ fn sweep(name: &str, a: &SweepArgs) -> Result<()> {
     // Everything that can fail on user input is checked before the model is loaded.
     let experiment = Experiment::load(name, a.config.as_deref())?;
     if let Some(n) = a.threads {
-        crate::support::limits::check_threads("--threads", n)?;
+        limits::check_count(limits::Quantity::Threads, "--threads", n)?;
     }
     let shard: Option<Shard> = a
         .shard

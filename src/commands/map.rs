@@ -143,7 +143,8 @@ pub fn run(a: &MapArgs) -> Result<()> {
     paths::check(&inputs, &[paths::named("--out", &a.out)])?;
     let arena = Arena::load(&a.arena)?;
     let profile_sha256 = config.profile()?.hash();
-    crate::evaluation::metrics::check_scorable(&arena.ideal_map(config.grid_spec(&arena)?))?;
+    let ideal = arena.ideal_map(config.grid_spec(&arena)?);
+    crate::evaluation::metrics::check_scorable(&ideal)?;
     // Fusion is online (no local map is kept), but both paths and
     // trajectory.csv grow with the iterations: about 128 bytes each, as
     // much as 8 stored cell updates, so the update limit bounds them.
@@ -170,9 +171,7 @@ pub fn run(a: &MapArgs) -> Result<()> {
     let bar = super::Bar::new();
     bar.start(config.iterations as u64, &format!("map {}", rule.name()));
     let t0 = std::time::Instant::now();
-    let track = crate::evaluation::diagnostics::CoverageTrack::new(
-        &arena.ideal_map(config.grid_spec(&arena)?),
-    );
+    let track = crate::evaluation::diagnostics::CoverageTrack::new(&ideal);
     let mut coverage = Vec::new();
     let survey = crate::mapping::survey::survey_online(
         &arena,
@@ -198,7 +197,6 @@ pub fn run(a: &MapArgs) -> Result<()> {
     let observed = survey.observed();
     let seconds = t0.elapsed().as_secs_f64();
     bar.finish();
-    let ideal = arena.ideal_map(map.spec);
     let scores = crate::evaluation::metrics::score_with_reference(&map, &ideal)?;
     let diagnostics =
         crate::evaluation::diagnostics::diagnose(&map, &ideal, survey.fusion.counters(), &[])?;

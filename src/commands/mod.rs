@@ -182,26 +182,6 @@ pub fn stdout(text: &str) -> Result<()> {
     }
 }
 
-/// Checks, before a command works on the map loaded from `path`, the
-/// bytes of the `per_cell` bytes of layers it holds per cell of `spec`.
-pub fn check_map_memory(
-    path: &Path,
-    spec: crate::world::grid::GridSpec,
-    per_cell: u64,
-) -> Result<()> {
-    crate::support::limits::current()
-        .memory(
-            &format!(
-                "{}: {} × {} cells × {per_cell} bytes of layers",
-                path.display(),
-                spec.width,
-                spec.height
-            ),
-            &[spec.width as u64, spec.height as u64, per_cell],
-        )
-        .map(|_| ())
-}
-
 /// Writes `timing.json` (wall-clock figures, kept apart so that every other
 /// output of a run is byte-identical across reruns).
 pub fn write_timing(dir: &Path, timing: &serde_json::Value) -> Result<()> {

@@ -100,35 +100,23 @@ pub fn run(a: &PlanArgs) -> Result<()> {
         ));
     }
     let map = load_map(&a.map)?;
-    super::check_map_memory(&a.map, map.grid.spec, crate::planning::PLAN_BYTES_PER_CELL)?;
+    let spec = map.grid.spec;
+    crate::support::limits::current().grid_memory(
+        &a.map.display().to_string(),
+        spec.width,
+        spec.height,
+        crate::planning::PLAN_BYTES_PER_CELL,
+    )?;
     let costmap = match a.planner {
         PlannerKind::Costmap => Some(costmap_config(a, &map)?),
         PlannerKind::Paper => None,
     };
     let arena = a.arena.as_deref().map(Arena::load).transpose()?;
     let ideal = reference_ideal(&map, &a.map, arena.as_ref())?;
-    let spec = map.grid.spec;
     let locate = |flag: &str, s: &str| -> Result<(Vec2, (usize, usize))> {
         let p = Vec2::parse(s).map_err(|e| Error::invalid(format!("--{flag}: {e}")))?;
-        let cell = spec.cell_of(p).ok_or_else(|| {
-            Error::invalid(format!(
-                "--{flag} ({}, {}) is off the map, which covers [{}, {}] x [{}, {}]",
-                p.x,
-                p.y,
-                spec.origin.x,
-                spec.origin.x + spec.width as f64 * spec.resolution,
-                spec.origin.y,
-                spec.origin.y + spec.height as f64 * spec.resolution
-            ))
-        })?;
-        if let Some(arena) = &arena {
-            if arena.is_occupied(p) {
-                return Err(Error::invalid(format!(
-                    "--{flag} ({}, {}) lies inside an obstacle (or outside the walls) of arena `{}`",
-                    p.x, p.y, arena.name
-                )));
-            }
-        }
+        let cell = crate::planning::routes::end_cell(spec, arena.as_ref(), p)
+            .map_err(|why| Error::invalid(format!("--{flag} ({}, {}) {why}", p.x, p.y)))?;
         let v = *map.grid.get(cell.0, cell.1);
         if !map.unknown[spec.index(cell.0, cell.1)] && v > map.occupied_thresh {
             return Err(Error::invalid(format!(

@@ -19,9 +19,10 @@ pub struct ScoreArgs {
 
 pub fn run(a: &ScoreArgs) -> Result<()> {
     let map = load_map(&a.map)?;
-    super::check_map_memory(
-        &a.map,
-        map.grid.spec,
+    crate::support::limits::current().grid_memory(
+        &a.map.display().to_string(),
+        map.grid.spec.width,
+        map.grid.spec.height,
         crate::evaluation::metrics::SCORE_BYTES_PER_CELL,
     )?;
     let arena = Arena::load(&a.arena)?;

@@ -26,6 +26,7 @@ use crate::plot::map::{cells_to_world, plot_map, Overlay};
 use crate::plot::PALETTE;
 use crate::support::error::{Error, Result};
 use crate::support::io;
+use crate::support::limits;
 use crate::support::progress::Progress;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -252,7 +253,7 @@ impl Study {
             Some(p) => e.in_file(p),
             None => e,
         };
-        let n = crate::support::limits::check_seeds(seeds_flag, seeds)?;
+        let n = limits::check_count(limits::Quantity::Seeds, seeds_flag, seeds)? as u64;
         let plan = Plan::new(experiment.settings().map_err(in_config)?).map_err(in_config)?;
         let seeds: Vec<u64> = (1..=n).collect();
         plan.check_work(&seeds, seeds_flag)?;

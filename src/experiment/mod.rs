@@ -103,10 +103,10 @@ pub fn check_layers(
         .and_then(|b| b.checked_add(SHARED_BYTES_PER_CELL))
         .unwrap_or(u64::MAX);
     let what = format!(
-        "{} × {} cells of {} m × ({SHARED_BYTES_PER_CELL} + {maps} map(s) × {UNIT_BYTES_PER_CELL_AND_MAP} × {concurrent} concurrent run(s)) bytes",
-        spec.width, spec.height, spec.resolution
+        "experiment on cells of {} m, {SHARED_BYTES_PER_CELL} + {maps} map(s) × {UNIT_BYTES_PER_CELL_AND_MAP} × {concurrent} concurrent run(s) bytes per cell",
+        spec.resolution
     );
     crate::support::limits::current()
-        .memory(&what, &[spec.width as u64, spec.height as u64, per_cell])
+        .grid_memory(&what, spec.width, spec.height, per_cell)
         .map(|_| ())
 }

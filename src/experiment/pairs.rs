@@ -4,7 +4,7 @@
 
 use crate::evaluation::metrics::perimeter_distances;
 use crate::planning::astar::{astar_with, route_length_m, Connectivity, PlanOptions};
-use crate::planning::routes::Pair;
+use crate::planning::routes::{end_cell, Pair};
 use crate::support::error::{Error, Result};
 use crate::world::arena::Arena;
 use crate::world::geometry::Vec2;
@@ -175,12 +175,12 @@ impl PairsConfig {
                     .map_err(|e| Error::format(f, format!("`pairs.file`: {e}")))?;
                 for (k, pair) in pairs.iter().enumerate() {
                     for (end, p) in [("start", pair.start), ("goal", pair.goal)] {
-                        check_end(arena, spec, Vec2::new(p[0], p[1])).map_err(|why| {
+                        end_cell(spec, Some(arena), Vec2::new(p[0], p[1])).map_err(|why| {
                             Error::format(
                                 f,
                                 format!(
-                                    "`pairs.file` pair {k}: the {end} ({}, {}) {why} (pairs written for another arena?)",
-                                    p[0], p[1]
+                                    "`pairs.file` pair {k}: the {end} ({}, {}) {why} (pairs written for another arena than `{}`?)",
+                                    p[0], p[1], arena.name
                                 ),
                             )
                         })?;
@@ -196,28 +196,6 @@ impl PairsConfig {
             ),
         }
     }
-}
-
-/// Why point `p` cannot be a route's end in `arena` on the grid `spec`:
-/// off the grid, or inside an obstacle or outside the walls.
-fn check_end(arena: &Arena, spec: GridSpec, p: Vec2) -> std::result::Result<(), String> {
-    if spec.cell_of(p).is_none() {
-        return Err(format!(
-            "is off the map of `{}`, which covers [{}, {}] x [{}, {}]",
-            arena.name,
-            spec.origin.x,
-            spec.origin.x + spec.width as f64 * spec.resolution,
-            spec.origin.y,
-            spec.origin.y + spec.height as f64 * spec.resolution
-        ));
-    }
-    if arena.is_occupied(p) {
-        return Err(format!(
-            "lies inside an obstacle (or outside the walls) of arena `{}`",
-            arena.name
-        ));
-    }
-    Ok(())
 }
 
 #[cfg(test)]

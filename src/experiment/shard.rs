@@ -60,8 +60,6 @@ pub const INFO_FILE: &str = "sweep.json";
 /// The file of a shard folder that holds its rows.
 pub const ROWS_FILE: &str = "rows.csv";
 
-/// The shard folders `shard-I-of-N` in `dir`, checked to be all N of one
-/// sweep, in shard order, with their `sweep.json`.
 /// The files in the subfolders of `folder` (not its own files), as
 /// `/`-separated paths relative to it.
 fn files_below(folder: &Path) -> Result<Vec<String>> {
@@ -87,6 +85,8 @@ fn files_below(folder: &Path) -> Result<Vec<String>> {
     Ok(out)
 }
 
+/// The shard folders `shard-I-of-N` in `dir`, checked to be all N of one
+/// sweep, in shard order, with their `sweep.json`.
 pub fn find_shards<E>(dir: &Path) -> Result<Vec<(PathBuf, ShardInfo<E>)>>
 where
     E: serde::de::DeserializeOwned + PartialEq,

@@ -149,13 +149,14 @@ impl MapConfig {
     pub fn grid_spec(&self, arena: &Arena) -> Result<GridSpec> {
         self.validate()?;
         let spec = arena.checked_grid_spec("resolution", self.resolution, self.margin_cells)?;
-        let what = format!(
-            "map of `{}` at `resolution` {} m ({} × {} cells × {MAP_BYTES_PER_CELL} bytes of layers)",
-            arena.name, self.resolution, spec.width, spec.height
-        );
-        crate::support::limits::current().memory(
-            &what,
-            &[spec.width as u64, spec.height as u64, MAP_BYTES_PER_CELL],
+        crate::support::limits::current().grid_memory(
+            &format!(
+                "map of `{}` at `resolution` {} m",
+                arena.name, self.resolution
+            ),
+            spec.width,
+            spec.height,
+            MAP_BYTES_PER_CELL,
         )?;
         Ok(spec)
     }

@@ -10,8 +10,9 @@
 use super::astar::{astar_with, PlanOptions};
 use super::costmap::{Costmap, CostmapConfig};
 use crate::support::error::{Error, Result};
+use crate::world::arena::Arena;
 use crate::world::geometry::Vec2;
-use crate::world::grid::ProbabilityGrid;
+use crate::world::grid::{GridSpec, ProbabilityGrid};
 use serde::{Deserialize, Serialize};
 
 /// One start/goal pair (world coordinates, m).
@@ -71,6 +72,32 @@ impl Planner {
             Planner::Paper(_) => PlannerKind::Paper,
             Planner::Costmap(_) => PlannerKind::Costmap,
         }
+    }
+}
+
+/// The cell of a route's end `p` on the grid `spec`, or why it cannot be
+/// one: it is off the grid, or (when the true `arena` is known) inside an
+/// obstacle or outside the walls.
+pub fn end_cell(
+    spec: GridSpec,
+    arena: Option<&Arena>,
+    p: Vec2,
+) -> std::result::Result<(usize, usize), String> {
+    let cell = spec.cell_of(p).ok_or_else(|| {
+        format!(
+            "is off the map, which covers [{}, {}] x [{}, {}]",
+            spec.origin.x,
+            spec.origin.x + spec.width as f64 * spec.resolution,
+            spec.origin.y,
+            spec.origin.y + spec.height as f64 * spec.resolution
+        )
+    })?;
+    match arena {
+        Some(a) if a.is_occupied(p) => Err(format!(
+            "lies inside an obstacle (or outside the walls) of arena `{}`",
+            a.name
+        )),
+        _ => Ok(cell),
     }
 }
 

@@ -98,10 +98,7 @@ pub fn require_non_negative(field: &str, value: f64) -> Result<()> {
     if value.is_finite() && value >= 0.0 {
         Ok(())
     } else {
-        Err(Error::field(
-            field,
-            format!("must be >= 0, got {}", short_number(value)),
-        ))
+        Err(Error::field(field, format!("must be >= 0, got {value}")))
     }
 }
 
@@ -112,10 +109,7 @@ pub fn require_positive(field: &str, value: f64, unit: &str) -> Result<()> {
     } else {
         Err(Error::field(
             field,
-            format!(
-                "must be a positive number{unit}, got {}",
-                short_number(value)
-            ),
+            format!("must be a positive number{unit}, got {value}"),
         ))
     }
 }
@@ -123,7 +117,7 @@ pub fn require_positive(field: &str, value: f64, unit: &str) -> Result<()> {
 /// A number as messages print it: as Rust prints it when that is short,
 /// in short scientific form (`1e308`, `-2.5e-12`) when plain digits would
 /// be long. Non-finite values print as `NaN`, `inf`, `-inf`.
-pub fn short_number(value: f64) -> String {
+fn short_number(value: f64) -> String {
     let plain = format!("{value}");
     if plain.len() <= 12 || !value.is_finite() {
         return plain;

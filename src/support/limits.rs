@@ -259,15 +259,21 @@ impl Limits {
     /// Checks that `value` (of `what`) is within the limit of `q` and
     /// returns it as a `usize` ready to allocate with.
     pub fn check(&self, q: Quantity, what: &str, value: impl Into<Size>) -> Result<usize> {
-        let value = value.into();
+        self.within_limit(q, value.into())
+            .map_err(|why| Error::invalid(format!("{what}: {why}")))
+    }
+
+    /// `value` as a `usize` if it is within the limit of `q`, else the
+    /// message saying it is not (the value, the limit, the variable).
+    fn within_limit(&self, q: Quantity, value: Size) -> std::result::Result<usize, String> {
         let limit = self.get(q);
         match value.0 {
             Some(v) if v <= u128::from(limit) && usize::try_from(v).is_ok() => Ok(v as usize),
-            _ => Err(Error::invalid(format!(
-                "{what}: {value} {} exceeds the limit of {limit} (set {} to raise it)",
+            _ => Err(format!(
+                "{value} {} exceeds the limit of {limit} (set {} to raise it)",
                 q.unit(),
                 q.env_var()
-            ))),
+            )),
         }
     }
 
@@ -275,6 +281,22 @@ impl Limits {
     /// cell × concurrent runs, say) against the memory limit.
     pub fn memory(&self, what: &str, factors: &[u64]) -> Result<usize> {
         self.check(Quantity::MemoryBytes, what, Size::product(factors))
+    }
+
+    /// [`Limits::memory`] of a `width × height` grid whose run holds
+    /// `bytes_per_cell` bytes of layers per cell; the error names `what`
+    /// and the three factors.
+    pub fn grid_memory(
+        &self,
+        what: &str,
+        width: usize,
+        height: usize,
+        bytes_per_cell: u64,
+    ) -> Result<usize> {
+        self.memory(
+            &format!("{what} ({width} × {height} cells × {bytes_per_cell} bytes per cell)"),
+            &[width as u64, height as u64, bytes_per_cell],
+        )
     }
 
     /// As [`Limits::check`], the error naming config field `field` (so the
@@ -286,13 +308,8 @@ impl Limits {
         detail: &str,
         value: impl Into<Size>,
     ) -> Result<usize> {
-        self.check(q, "", value).map_err(|e| {
-            let message = e.to_string();
-            Error::field(
-                field,
-                format!("{detail}{}", message.trim_start_matches(": ")),
-            )
-        })
+        self.within_limit(q, value.into())
+            .map_err(|why| Error::field(field, format!("{detail}{why}")))
     }
 
     /// Checks a `width × height` grid; returns the number of cells.
@@ -315,24 +332,14 @@ pub fn cores() -> u64 {
     std::thread::available_parallelism().map_or(1, |n| n.get() as u64)
 }
 
-/// Checks a worker-thread count given as `flag` (at least 1, within the
-/// thread limit); returns it.
-pub fn check_threads(flag: &str, threads: usize) -> Result<usize> {
-    if threads == 0 {
+/// Checks a count of `q` given as `flag` (`--seeds`, `--threads`): at
+/// least 1 and within the limit, before anything is listed or started;
+/// returns it.
+pub fn check_count(q: Quantity, flag: &str, n: usize) -> Result<usize> {
+    if n == 0 {
         return Err(Error::invalid(format!("{flag} must be at least 1")));
     }
-    current().check(Quantity::Threads, flag, threads)
-}
-
-/// Checks a seed count given as `flag` (at least 1, within the seed
-/// limit) before the seeds are listed; returns it.
-pub fn check_seeds(flag: &str, seeds: usize) -> Result<u64> {
-    if seeds == 0 {
-        return Err(Error::invalid(format!("{flag} must be at least 1")));
-    }
-    current()
-        .check(Quantity::Seeds, flag, seeds)
-        .map(|n| n as u64)
+    current().check(q, flag, n)
 }
 
 static CURRENT: OnceLock<Limits> = OnceLock::new();

@@ -77,41 +77,35 @@ pub fn check(inputs: &[Named], outputs: &[Named]) -> Result<()> {
             None
         }
     };
+    let refuse = |out: &Named, r: &str, other: String, why: &str| {
+        Error::invalid(format!(
+            "output {} {} {r} {other}: {why}",
+            out.flag,
+            out.path.display()
+        ))
+    };
     for (o, out) in outputs.iter().zip(&outs) {
         for (i, inp) in inputs.iter().zip(&ins) {
             if let Some(r) = relation(out, inp) {
-                return Err(Error::invalid(format!(
-                    "{} {} {r} {} {}: an output may not overwrite an input",
-                    out_label(o),
-                    o.path.display(),
-                    in_label(i),
-                    i.path.display()
-                )));
+                let input = format!("the input {} {}", i.flag, i.path.display());
+                return Err(refuse(o, r, input, "an output may not overwrite an input"));
             }
         }
     }
     for (k, (a, pa)) in outputs.iter().zip(&outs).enumerate() {
         for (b, pb) in outputs.iter().zip(&outs).skip(k + 1) {
             if let Some(r) = relation(pa, pb) {
-                return Err(Error::invalid(format!(
-                    "{} {} {r} {} {}: two outputs of one run must be different files",
-                    out_label(a),
-                    a.path.display(),
-                    out_label(b),
-                    b.path.display()
-                )));
+                let other = format!("output {} {}", b.flag, b.path.display());
+                return Err(refuse(
+                    a,
+                    r,
+                    other,
+                    "two outputs of one run must be different files",
+                ));
             }
         }
     }
     Ok(())
-}
-
-fn out_label(n: &Named) -> String {
-    format!("output {}", n.flag)
-}
-
-fn in_label(n: &Named) -> String {
-    format!("the input {}", n.flag)
 }
 
 #[cfg(test)]

@@ -97,7 +97,6 @@ impl Default for RobotParams {
     }
 }
 
-/// Parses `X,Y,THETA_DEG` (metres, degrees CCW from +x).
 /// Why the robot cannot stand at `p` in `arena`, in the words every
 /// command uses: its centre lies outside the arena, or its body (Ø 55 mm)
 /// overlaps an obstacle or wall.
@@ -121,6 +120,7 @@ pub fn body_fits(
     Ok(())
 }
 
+/// Parses `X,Y,THETA_DEG` (metres, degrees CCW from +x).
 pub fn parse_pose(s: &str) -> crate::Result<Pose> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
     let nums: Option<Vec<f64>> = parts
