@@ -1,5 +1,6 @@
 //! Throughput of the simulator and the mapping loop: `sense` (8 IR readings
-//! at a pose), sensing iterations per second with the network, fusing a
+//! at a pose; of a freshly drawn robot), a training set (the paper's and a
+//! randomized one), sensing iterations per second with the network, fusing a
 //! survey into a map, and a whole default 1000-iteration map.
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
@@ -12,7 +13,9 @@ use irmodel::mapping::explore::explore;
 use irmodel::mapping::survey::survey_online;
 use irmodel::model::{train, InverseSensorModel, TrainConfig};
 use irmodel::robot::khepera::ir::IrSensors;
+use irmodel::robot::khepera::profile::IrProfile;
 use irmodel::robot::khepera::sim::rng_for;
+use irmodel::robot::khepera::variation::{Randomization, Spread};
 use irmodel::robot::khepera::Pose;
 use irmodel::world::arena::Arena;
 use std::hint::black_box;
@@ -52,6 +55,28 @@ fn benches(c: &mut Criterion) {
     g.bench_function("8 readings, khepera-maze", |b| {
         b.iter(|| black_box(sensors.read(&arena, black_box(&pose), Some(&mut rng))))
     });
+    // Domain randomization: a fresh robot per pose, then its readings.
+    let population = Randomization::population("default", &Spread::default());
+    let centre = IrProfile::default();
+    g.bench_function("draw a robot + 8 readings, khepera-maze", |b| {
+        b.iter(|| {
+            let drawn = population.draw(&centre, &mut rng);
+            black_box(drawn.read(&arena, black_box(&pose), Some(&mut rng)))
+        })
+    });
+    g.finish();
+
+    let mut g = c.benchmark_group("dataset");
+    g.sample_size(10);
+    for (name, randomize) in [("paper", None), ("randomized", Some(population.clone()))] {
+        let config = DatasetConfig {
+            randomize,
+            ..Default::default()
+        };
+        g.bench_function(format!("78 x 72 poses, L, {name}"), |b| {
+            b.iter(|| black_box(Dataset::generate(&config, &sensors).unwrap()))
+        });
+    }
     g.finish();
 
     let model = quick_model();

@@ -14,7 +14,11 @@
 //!   relative noise within 0.005;
 //! - held-out bearings (every 5th, all gaps): MAE below the default
 //!   profile's, and within 5 % (+0.5 count) of the true profile's own MAE
-//!   (the noise floor).
+//!   (the noise floor);
+//! - standard errors: the errors (fit − truth) / SE of d_eff, λ, δ½ and n
+//!   over the 32 sensor parameters have an RMS in [0.5, 2] and at most 3
+//!   beyond ±3 (an honest SE gives RMS ≈ 1); gain's SE, in mm of d_eff
+//!   (λ/g · SE), is over 10× the SE of d_eff (not identifiable apart from d½).
 
 use irmodel::calibration::assess::{assess, crossing, model_curve};
 use irmodel::calibration::fit::{calibrate, FitConfig};
@@ -74,6 +78,30 @@ fn round_trip(seed: u64) {
     let cal = calibrate(&fit_rows, &IrProfile::default(), &FitConfig::default()).unwrap();
     assert!(cal.converged, "{}", cal.termination);
     let fit = &cal.profile;
+    let se = fit
+        .standard_errors
+        .as_ref()
+        .expect("calibrate writes standard errors");
+    let mut z = Vec::new();
+    for (i, e) in se.sensor.iter().enumerate() {
+        let eff = |p: &IrProfile| p.half_distance_mm[i] + p.decay_mm[i] * p.gain[i].ln();
+        z.push((eff(fit) - eff(&truth)) / e.effective_half_distance_mm);
+        z.push((fit.decay_mm[i] - truth.decay_mm[i]) / e.decay_mm);
+        z.push((fit.cone_half_deg[i] - truth.cone_half_deg[i]) / e.cone_half_deg);
+        z.push((fit.incidence_exponent[i] - truth.incidence_exponent[i]) / e.incidence_exponent);
+        assert!(
+            e.gain * fit.decay_mm[i] / fit.gain[i] > 10.0 * e.effective_half_distance_mm,
+            "sensor {i}: gain SE {} vs d_eff SE {}",
+            e.gain,
+            e.effective_half_distance_mm
+        );
+    }
+    let rms = (z.iter().map(|z| z * z).sum::<f64>() / z.len() as f64).sqrt();
+    let wild = z.iter().filter(|z| z.abs() > 3.0).count();
+    assert!(
+        (0.5..=2.0).contains(&rms) && wild <= 3,
+        "z {z:?}: RMS {rms}, {wild} beyond 3"
+    );
     for i in 0..N_SENSORS {
         let eff = |p: &IrProfile| p.half_distance_mm[i] + p.decay_mm[i] * p.gain[i].ln();
         assert!(

@@ -1182,3 +1182,206 @@ fn stdout_ends_quietly_on_a_closed_pipe_and_fails_cleanly_on_a_full_disk() {
         );
     }
 }
+
+#[test]
+fn randomized_datasets_record_their_draws_and_refuse_bad_specs() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let small = ["--points", "4", "--rotations", "6"];
+    let run = |extra: &[&str], out: &str| {
+        let mut args = vec!["dataset"];
+        args.extend_from_slice(&small);
+        args.extend_from_slice(extra);
+        args.extend_from_slice(&["--out", out]);
+        ok(&args, t);
+        std::fs::read_to_string(t.join(out).join("poses.csv")).unwrap()
+    };
+    let plain = run(&[], "plain");
+    let a = run(&["--randomize"], "r1");
+    let b = run(&["--randomize", "default"], "r2");
+    assert_eq!(a, b, "same seed, same robots");
+    assert_ne!(a, plain, "randomized readings differ from the one robot's");
+    let manifest: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(t.join("r1/manifest.json")).unwrap())
+            .unwrap();
+    assert_eq!(manifest["randomization"]["spec"], "default");
+    assert!(
+        serde_json::from_str::<serde_json::Value>(
+            &std::fs::read_to_string(t.join("plain/manifest.json")).unwrap()
+        )
+        .unwrap()
+        .get("randomization")
+        .is_none(),
+        "the paper's set records no randomization"
+    );
+
+    // Around a calibrated profile: its standard errors set the spread.
+    let sweeps = repo().join("experiments/sweeps/robot-b.csv");
+    ok(
+        &[
+            "calibrate",
+            "--sweeps",
+            sweeps.to_str().unwrap(),
+            "--out",
+            "fit.toml",
+        ],
+        t,
+    );
+    assert!(std::fs::read_to_string(t.join("fit.toml"))
+        .unwrap()
+        .contains("[standard_errors]"));
+    run(&["--randomize", "around:fit.toml"], "around");
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(t.join("around/manifest.json")).unwrap())
+            .unwrap();
+    let sd = m["randomization"]["sensor"][3]["effective_half_distance_sd_mm"]
+        .as_f64()
+        .unwrap();
+    // Well constrained by the sweeps: the floor, a quarter of the population's 1.25 mm.
+    assert!((sd - 0.3125).abs() < 1e-9, "{sd}");
+    assert_eq!(m["randomization"]["sensor"][3]["gain_log_sd"], 0.0);
+
+    // Bad specs: one line, naming what is wrong.
+    let e = fails(
+        &[
+            "dataset",
+            "--randomize",
+            "around:fit.toml",
+            "--ir-profile",
+            "fit.toml",
+            "--out",
+            "x",
+        ],
+        t,
+    );
+    assert!(e.contains("--ir-profile"), "{e}");
+    let e = fails(
+        &["dataset", "--randomize", "around:default", "--out", "x"],
+        t,
+    );
+    assert!(e.contains("standard_errors"), "{e}");
+    std::fs::write(
+        t.join("spread.toml"),
+        "scale = 1.0\nreflectance = [0.9, 0.2]\n",
+    )
+    .unwrap();
+    let e = fails(&["dataset", "--randomize", "spread.toml", "--out", "x"], t);
+    assert!(
+        e.contains("spread.toml") && e.contains("reflectance"),
+        "{e}"
+    );
+    std::fs::write(t.join("spread.toml"), "sigma = 2\n").unwrap();
+    let e = fails(&["dataset", "--randomize", "spread.toml", "--out", "x"], t);
+    assert!(e.contains("spread.toml") && e.contains("sigma"), "{e}");
+    let e = fails(&["dataset", "--randomize", "missing.toml", "--out", "x"], t);
+    assert!(e.contains("missing.toml"), "{e}");
+    assert!(!t.join("x").exists(), "no output from a failed run");
+    // A spread file that widens the default.
+    std::fs::write(t.join("spread.toml"), "scale = 2.0\n").unwrap();
+    let wide = run(&["--randomize", "spread.toml"], "wide");
+    assert_ne!(wide, a);
+}
+
+#[test]
+fn transfer_report_is_complete_and_reproducible_on_a_tiny_configuration() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    std::fs::write(
+        t.join("tiny.toml"),
+        "arenas = [\"l-obstacle\"]\npoints = 6\nrotations = 8\nrobots = 2\n\
+         regimes = [\"default\", \"randomized\", \"around-wall\", \"true\"]\n\
+         architectures = [\"12-10-1\", \"reference\"]\nreference_steps = 20\nmax_steps = 20000\n\
+         gaps = \"5:41:6\"\nbearings = \"-180:150:30\"\ncalibration_bearings = \"-165:165:30\"\n",
+    )
+    .unwrap();
+    let md = ok(
+        &[
+            "experiment",
+            "transfer",
+            "--config",
+            "tiny.toml",
+            "--out",
+            "a",
+            "--threads",
+            "1",
+        ],
+        t,
+    );
+    assert!(
+        md.contains("Gap to the model trained on the robot's true profile"),
+        "{md}"
+    );
+    ok(
+        &[
+            "experiment",
+            "transfer",
+            "--config",
+            "tiny.toml",
+            "--out",
+            "b",
+        ],
+        t,
+    );
+    let csv = std::fs::read_to_string(t.join("a/transfer.csv")).unwrap();
+    assert_eq!(
+        csv,
+        std::fs::read_to_string(t.join("b/transfer.csv")).unwrap(),
+        "1 or 2 threads, same bytes"
+    );
+    // Shared sets score every robot, per-robot sets their own: per
+    // architecture (1 + 1) × 2 robots + (2 + 2) × 1, × 2 targets.
+    assert_eq!(csv.lines().count(), 1 + 2 * (2 * 2 + 2 * 2) * 2, "{csv}");
+    for f in [
+        "transfer.md",
+        "transfer.png",
+        "robots.json",
+        "config.json",
+        "models/12-10-1-true-robot-2/metadata.json",
+    ] {
+        assert!(t.join("a").join(f).exists(), "{f}");
+    }
+    let robots: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(t.join("a/robots.json")).unwrap()).unwrap();
+    assert!(robots[1]["fitted_to_wall"]["standard_errors"].is_object());
+    // Bad configs: one line naming the key; nothing written.
+    std::fs::write(t.join("bad.toml"), "robots = 0\n").unwrap();
+    let e = fails(
+        &[
+            "experiment",
+            "transfer",
+            "--config",
+            "bad.toml",
+            "--out",
+            "c",
+        ],
+        t,
+    );
+    assert!(e.contains("robots"), "{e}");
+    std::fs::write(t.join("bad.toml"), "regimes = [\"oracle\"]\n").unwrap();
+    let e = fails(
+        &[
+            "experiment",
+            "transfer",
+            "--config",
+            "bad.toml",
+            "--out",
+            "c",
+        ],
+        t,
+    );
+    assert!(e.contains("bad.toml") && e.contains("oracle"), "{e}");
+    std::fs::write(t.join("bad.toml"), "bearings = \"0:1e12:1e-9\"\n").unwrap();
+    let e = fails(
+        &[
+            "experiment",
+            "transfer",
+            "--config",
+            "bad.toml",
+            "--out",
+            "c",
+        ],
+        t,
+    );
+    assert!(e.contains("bearings"), "{e}");
+    assert!(!t.join("c").exists());
+}

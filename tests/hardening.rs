@@ -254,6 +254,11 @@ fn fixture() -> &'static Path {
         w("pairs-other.json", br#"[{"start": [4.75, 18.55], "goal": [1.0, 1.0]}]"#);
         t2("t2-otherpairs.toml", "[pairs]\nfile = \"pairs-other.json\"");
         t2("t2-huge.toml", "[pairs]\nmin_separation = 1e308");
+        // Randomization and transfer (issue 23).
+        w("spread-huge.toml", b"scale = 1e308\n");
+        w("tr-robots.toml", b"robots = 1000000000\n");
+        w("tr-steps.toml", b"reference_steps = 100000000000\n");
+        w("tr-nan.toml", b"robot_scale = nan\n");
         t2("t2-frontier.toml", "[frontier]\nreach_m = 0.05");
         tmp
     })
@@ -1232,6 +1237,52 @@ const CASES_22: &[Case] = &[
             "good-t2",
         ],
         "got 1e308",
+    ),
+    case(
+        "a randomization spread of 1e308",
+        &["dataset", "--randomize", "spread-huge.toml", "--out", "ds"],
+        "`scale` must be in [0, 10]",
+    ),
+    case(
+        "randomized around a profile without standard errors",
+        &["dataset", "--randomize", "around:default", "--out", "ds"],
+        "standard_errors",
+    ),
+    case(
+        "a billion held-out robots",
+        &[
+            "experiment",
+            "transfer",
+            "--config",
+            "tr-robots.toml",
+            "--out",
+            "good-t2",
+        ],
+        "IRMODEL_MAX_SEEDS",
+    ),
+    case(
+        "reference steps of 2.6e13 samples",
+        &[
+            "experiment",
+            "transfer",
+            "--config",
+            "tr-steps.toml",
+            "--out",
+            "good-t2",
+        ],
+        "IRMODEL_MAX_TRAINING_SAMPLES",
+    ),
+    case(
+        "a NaN robot spread",
+        &[
+            "experiment",
+            "transfer",
+            "--config",
+            "tr-nan.toml",
+            "--out",
+            "good-t2",
+        ],
+        "robot_scale",
     ),
     case(
         "an empty training curve",

@@ -26,12 +26,26 @@
 //! of the sweep geometry are analytic ([`crate::calibration::target::Scene::ray_cast`]).
 //! After the fit, the noise is estimated from the residuals: the background
 //! sd from readings with nothing in view, the relative noise from the rest.
+//!
+//! Standard errors ([`standard_errors`]): the sandwich covariance at the fit,
+//! Cov(u) = (JᵀJ)⁺ · Σ_k w_k J_kᵀJ_k · (JᵀJ)⁺, over the data rows with
+//! w_k = e_k² (the reading noise grows with the reading, so one pooled
+//! variance would understate the errors of the strong readings'
+//! parameters; scaled by n / (n − 41)) and the prior rows with w = s²
+//! (the prior is then a Gaussian of σ = s / `prior_weight` on each
+//! parameter's log), where s² is the data residuals' Σe² / (n − 41) over the
+//! n active rows (a saturated or floored reading on its right side is
+//! inactive), mapped to the parameters by the logistic's slope (delta
+//! method). Gain and d½ are not separately
+//! identifiable: their errors are large and strongly anti-correlated, and
+//! the error of d_eff = d½ + λ·ln(gain), which the readings do fix, is
+//! computed from the same covariance with its gradient (λ/g, 1, ln g).
 
 use crate::calibration::assess::{assess, residual, Assessment, INFORMATIVE};
 use crate::calibration::sweep::SweepRow;
 use crate::calibration::target::Scene;
 use crate::robot::khepera::ir::IrSensors;
-use crate::robot::khepera::profile::IrProfile;
+use crate::robot::khepera::profile::{IrProfile, SensorErrors, StandardErrors};
 use crate::robot::khepera::{IR_MAX, N_SENSORS};
 use crate::support::error::{Error, Result};
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
@@ -341,6 +355,7 @@ pub fn calibrate(rows: &[SweepRow], start: &IrProfile, config: &FitConfig) -> Re
     let (sd, rel) = estimate_noise(rows, &problem.means, profile.background_mean, start);
     profile.background_sd = sd;
     profile.noise_rel = rel;
+    profile.standard_errors = standard_errors(&problem, &profile);
     profile.validate().map_err(|m| {
         Error::invalid(format!(
             "the fitted profile is invalid ({m}); the sweeps may be degenerate"
@@ -354,6 +369,75 @@ pub fn calibrate(rows: &[SweepRow], start: &IrProfile, config: &FitConfig) -> Re
         converged: report.termination.was_successful(),
         evaluations: report.number_of_evaluations,
     })
+}
+
+/// The standard errors of the fitted `profile` (see the module docs); none
+/// when the Jacobian cannot be evaluated at the fit.
+fn standard_errors(problem: &Problem, profile: &IrProfile) -> Option<StandardErrors> {
+    let jac = problem.jacobian()?;
+    let r = problem.residuals()?;
+    let n = problem.rows.len() * N_SENSORS;
+    let active: Vec<usize> = (0..n)
+        .filter(|&k| (0..N_PARAMS).any(|j| jac[(k, j)] != 0.0))
+        .collect();
+    let ssr: f64 = active.iter().map(|&k| r[k] * r[k]).sum();
+    let dof = active.len().saturating_sub(N_PARAMS).max(1);
+    let s2 = ssr / dof as f64;
+    let bread = (jac.transpose() * &jac).pseudo_inverse(1e-12).ok()?;
+    // The meat: each data row by its own squared residual (the noise grows
+    // with the reading), each prior row by s².
+    let mut meat = DMatrix::<f64>::zeros(N_PARAMS, N_PARAMS);
+    let weights = active
+        .iter()
+        .map(|&k| (k, r[k] * r[k] * dof as f64 / active.len().max(1) as f64))
+        .chain((n..n + N_PARAMS).map(|k| (k, s2)));
+    for (k, w) in weights {
+        let row = jac.row(k);
+        meat += row.transpose() * row * w;
+    }
+    let cov_u = &bread * meat * &bread;
+    // dx/du of each parameter, centred differences of the logistic.
+    const H: f64 = 1e-6;
+    let slope: Vec<f64> = (0..N_PARAMS)
+        .map(|j| {
+            let s = Scale::of(j);
+            (s.decode(problem.u[j] + H) - s.decode(problem.u[j] - H)) / (2.0 * H)
+        })
+        .collect();
+    let cov = |a: usize, b: usize| slope[a] * slope[b] * cov_u[(a, b)];
+    let se = |j: usize| cov(j, j).max(0.0).sqrt();
+    let sensor = std::array::from_fn(|i| {
+        let [gain, d, lambda] = [5 * i, 5 * i + 1, 5 * i + 2];
+        let grad = [
+            (gain, profile.decay_mm[i] / profile.gain[i]),
+            (d, 1.0),
+            (lambda, profile.gain[i].ln()),
+        ];
+        let var: f64 = grad
+            .iter()
+            .flat_map(|&(a, ga)| grad.iter().map(move |&(b, gb)| ga * gb * cov(a, b)))
+            .sum();
+        SensorErrors {
+            gain: se(gain),
+            half_distance_mm: se(d),
+            effective_half_distance_mm: var.max(0.0).sqrt(),
+            decay_mm: se(lambda),
+            cone_half_deg: se(5 * i + 3),
+            incidence_exponent: se(5 * i + 4),
+        }
+    });
+    let errors = StandardErrors {
+        residual_sd: s2.sqrt(),
+        background_mean: se(BG),
+        sensor,
+    };
+    let finite = errors.residual_sd.is_finite()
+        && errors.background_mean.is_finite()
+        && errors
+            .sensor
+            .iter()
+            .all(|s| s.fields().iter().all(|(_, v)| v.is_finite()));
+    finite.then_some(errors)
 }
 
 #[cfg(test)]

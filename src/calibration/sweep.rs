@@ -42,6 +42,8 @@ pub const HEADER: [&str; 4 + N_SENSORS] = [
 /// Largest gap and cylinder radius accepted (mm).
 pub const MAX_GAP_MM: f64 = 1000.0;
 pub const MAX_RADIUS_MM: f64 = 1000.0;
+/// Most rows (and values of one list) a simulated sweep holds.
+pub const MAX_ROWS: usize = 2_000_000;
 
 /// One measured placement.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -192,6 +194,62 @@ pub fn steps(a: f64, b: f64, step: f64) -> Vec<f64> {
     (0..=n).map(|k| a + step * k as f64).collect()
 }
 
+/// `wall` or `cylinder:RADIUS_MM`; a message starts with `field`.
+pub fn parse_target(field: &str, s: &str) -> Result<Target> {
+    let bad = || {
+        Error::invalid(format!(
+            "{field}: expected `wall` or `cylinder:RADIUS_MM`, got `{}`",
+            s.escape_debug()
+        ))
+    };
+    match s.split_once(':') {
+        None if s == "wall" => Ok(Target::Wall),
+        Some(("cylinder", r)) => match r.parse::<f64>() {
+            Ok(radius_mm) if radius_mm > 0.0 && radius_mm <= MAX_RADIUS_MM => {
+                Ok(Target::Cylinder { radius_mm })
+            }
+            _ => Err(Error::invalid(format!(
+                "{field}: the cylinder radius must be in (0, {MAX_RADIUS_MM}] mm, got `{}`",
+                r.escape_debug()
+            ))),
+        },
+        _ => Err(bad()),
+    }
+}
+
+/// FROM:TO:STEP or a comma-separated list of values, each in `[lo, hi]`,
+/// at most [`MAX_ROWS`]; a message starts with `flag`.
+pub fn parse_values(flag: &str, s: &str, lo: f64, hi: f64) -> Result<Vec<f64>> {
+    let bad = |what: String| Error::invalid(format!("{flag} `{s}`: {what}"));
+    let num = |t: &str| {
+        t.trim()
+            .parse::<f64>()
+            .ok()
+            .filter(|v| v.is_finite())
+            .ok_or_else(|| bad(format!("`{t}` is not a finite number")))
+    };
+    let values = match s.split(':').collect::<Vec<_>>()[..] {
+        [a, b, step] => {
+            let (a, b, step) = (num(a)?, num(b)?, num(step)?);
+            if !(step > 0.0 && b >= a) {
+                return Err(bad(
+                    "expected FROM:TO:STEP with TO ≥ FROM and STEP > 0".into()
+                ));
+            }
+            if (b - a) / step >= MAX_ROWS as f64 {
+                return Err(bad(format!("more than {MAX_ROWS} values")));
+            }
+            steps(a, b, step)
+        }
+        [_] => s.split(',').map(num).collect::<Result<Vec<f64>>>()?,
+        _ => return Err(bad("expected FROM:TO:STEP or a comma-separated list".into())),
+    };
+    if let Some(v) = values.iter().find(|v| !(lo..=hi).contains(*v)) {
+        return Err(bad(format!("{v} is outside [{lo}, {hi}]")));
+    }
+    Ok(values)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -280,5 +338,31 @@ mod tests {
         // 60 mm away: background only.
         assert!(rows[2].ir.iter().all(|&v| v < 20), "{:?}", rows[2].ir);
         assert_eq!(steps(5.0, 43.0, 2.0).len(), 20);
+    }
+
+    #[test]
+    fn targets_and_value_lists() {
+        assert_eq!(parse_target("--targets", "wall").unwrap(), Target::Wall);
+        assert_eq!(
+            parse_target("--targets", "cylinder:12.5").unwrap(),
+            Target::Cylinder { radius_mm: 12.5 }
+        );
+        for bad in ["cylinder", "cylinder:-1", "cylinder:x", "box", "wall:3"] {
+            assert!(parse_target("--targets", bad).is_err(), "{bad}");
+        }
+        assert_eq!(
+            parse_values("--gaps", "5:9:2", 0.0, 100.0).unwrap(),
+            [5.0, 7.0, 9.0]
+        );
+        assert_eq!(
+            parse_values("--gaps", "1, 4,2", 0.0, 100.0).unwrap(),
+            [1.0, 4.0, 2.0]
+        );
+        for bad in ["5:3:1", "1:5:0", "1:5", "1:nan:1", "-1", "0:1e12:1e-9"] {
+            let e = parse_values("--gaps", bad, 0.0, 100.0)
+                .unwrap_err()
+                .to_string();
+            assert!(e.starts_with("--gaps"), "{bad}: {e}");
+        }
     }
 }

@@ -1,6 +1,6 @@
 //! `irmodel calibrate`: fits an IR profile to measured sweeps; writes the
-//! profile (commented TOML with the fit's residuals) and a PNG of measured
-//! against fitted readings.
+//! profile (commented TOML with the fit's residuals and standard errors)
+//! and a PNG of measured against fitted readings.
 
 use super::wrote;
 use crate::calibration::fit::{calibrate, FitConfig};
@@ -95,6 +95,22 @@ pub fn run(a: &CalibrateArgs) -> Result<()> {
         cal.before.overall.rmse,
         cal.after.overall.rmse
     );
+    if let Some(se) = &cal.profile.standard_errors {
+        let range = |f: fn(&crate::robot::khepera::profile::SensorErrors) -> f64| {
+            let v = se.sensor.iter().map(f);
+            let lo = v.clone().fold(f64::INFINITY, f64::min);
+            format!("{lo:.3}–{:.3}", v.fold(0.0, f64::max))
+        };
+        eprintln!(
+            "standard errors over the 8 sensors: d½ + λ·ln(gain) ± {} mm, λ ± {} mm, δ½ ± {}°, n ± {}; gain ± {} and d½ ± {} mm apart (not separately identifiable)",
+            range(|e| e.effective_half_distance_mm),
+            range(|e| e.decay_mm),
+            range(|e| e.cone_half_deg),
+            range(|e| e.incidence_exponent),
+            range(|e| e.gain),
+            range(|e| e.half_distance_mm),
+        );
+    }
     wrote(&a.out);
     wrote(&png);
     Ok(())

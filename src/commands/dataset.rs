@@ -1,13 +1,15 @@
 //! `irmodel dataset`: generates and saves the training set, in one arena
 //! (the paper's L by default), several (`--arena A --arena B …`) or a
-//! built-in recipe (`--recipe training-mix`);
+//! built-in recipe (`--recipe training-mix`), with one robot or a fresh
+//! robot for every pose (`--randomize`);
 //! `irmodel dataset import`: builds one from readings a real robot recorded.
 
 use crate::data::dataset::Dataset;
 use crate::data::generate::DatasetConfig;
 use crate::robot::khepera::ir::IrSensors;
-use crate::robot::khepera::profile::IrProfile;
-use crate::support::error::Result;
+use crate::robot::khepera::profile::{IrProfile, DEFAULT_NAME};
+use crate::robot::khepera::variation::Randomization;
+use crate::support::error::{Error, Result};
 use crate::support::paths::{self, name_or_path, named, Named};
 use crate::support::staged::StagedDir;
 use clap::{Args, Subcommand};
@@ -73,6 +75,13 @@ pub struct GenerateArgs {
     /// IR profile the simulated robot senses with: `default` or a profile file (`irmodel calibrate` writes one).
     #[arg(long, value_name = "PROFILE.toml", default_value = crate::robot::khepera::profile::DEFAULT_NAME)]
     pub ir_profile: String,
+    /// Domain randomization: a fresh robot for every pose (IR parameters,
+    /// background, noise, sensor mounts) and drawn surface reflectances for
+    /// every point. SPEC: `default` (the Khepera I population spread around
+    /// --ir-profile), a spread file (TOML), or `around:PROFILE` (a calibrated
+    /// profile ± its standard errors).
+    #[arg(long, value_name = "SPEC", num_args = 0..=1, default_missing_value = "default")]
+    pub randomize: Option<String>,
 }
 
 pub fn run(a: &DatasetArgs) -> Result<()> {
@@ -113,8 +122,23 @@ fn generate_command(a: &GenerateArgs) -> Result<()> {
         .filter_map(|s| name_or_path("--arena", s))
         .collect();
     inputs.extend(name_or_path("--ir-profile", &a.ir_profile));
+    let spec_file = a.randomize.as_deref().and_then(Randomization::spec_file);
+    inputs.extend(spec_file.map(|f| named("--randomize", Path::new(f))));
     paths::check(&inputs, &[named("--out", &a.out)])?;
-    let sensors = IrSensors::new(IrProfile::load(&a.ir_profile)?);
+    let centre = IrProfile::load(&a.ir_profile)?;
+    let (centre, randomize) = match a.randomize.as_deref() {
+        Some(spec) if spec.starts_with("around:") && a.ir_profile != DEFAULT_NAME => {
+            return Err(Error::invalid(format!(
+                "--randomize {spec} draws around that profile; leave out --ir-profile"
+            )))
+        }
+        Some(spec) => {
+            let (c, r) = Randomization::resolve(spec, &centre)?;
+            (c, Some(r))
+        }
+        None => (centre, None),
+    };
+    let sensors = IrSensors::new(centre);
     let base = match &a.recipe {
         Some(r) => DatasetConfig::recipe(r).map_err(|e| e.for_flags(&[("recipe", "--recipe")]))?,
         None if a.arenas.is_empty() => DatasetConfig::default(),
@@ -128,6 +152,7 @@ fn generate_command(a: &GenerateArgs) -> Result<()> {
         rotations: a.rotations,
         seed: a.seed,
         noise: !a.no_noise,
+        randomize,
         ..base
     };
     generate_with(&config, &sensors, &a.out)
@@ -148,7 +173,7 @@ fn generate_with(config: &DatasetConfig, sensors: &IrSensors, out: &Path) -> Res
     d.save(staged.path())?;
     staged.commit()?;
     eprintln!(
-        "wrote {} poses ({} points × {} rotations in {}{}) to {}",
+        "wrote {} poses ({} points × {} rotations in {}{}{}) to {}",
         d.samples.len(),
         config.points,
         config.rotations,
@@ -158,6 +183,10 @@ fn generate_with(config: &DatasetConfig, sensors: &IrSensors, out: &Path) -> Res
             String::new()
         },
         config.arenas.join(", "),
+        match &config.randomize {
+            Some(r) => format!("; randomized: {}, {}", r.spec, r.draws),
+            None => String::new(),
+        },
         out.display()
     );
     Ok(d)

@@ -1,4 +1,4 @@
-//! `irmodel experiment table1|table2|frontier|regimes|persistence|navigation|merge`: runs an
+//! `irmodel experiment table1|table2|frontier|regimes|persistence|navigation|transfer|merge`: runs an
 //! experiment into `--out` (staged, swapped in as a whole) and prints its
 //! summary. What each experiment runs and writes is the library's
 //! ([`crate::experiment`]); this file parses, calls and prints.
@@ -7,6 +7,7 @@ use super::{model_or_default, Bar};
 use crate::experiment::khepera::{merge, Experiment, Study};
 use crate::experiment::shard::Shard;
 use crate::experiment::table1::{run_table1, Table1Config};
+use crate::experiment::transfer::{run_transfer, TransferConfig};
 use crate::support::error::{Error, Result};
 use crate::support::limits;
 use crate::support::paths;
@@ -28,6 +29,8 @@ pub enum ExperimentCommand {
     Persistence(SweepArgs),
     /// Routes that arrive: both exploration policies, both planners, both priors; every route judged in the true arena and driven closed-loop.
     Navigation(SweepArgs),
+    /// Models carried to robots they have never seen: trained on one IR profile, on a randomized family, on a calibrated fit, scored on held-out robots' sweeps.
+    Transfer(TransferArgs),
     /// Merge the shards (`--shard I/N` runs) in an output folder into its tables.
     Merge(MergeArgs),
 }
@@ -67,6 +70,19 @@ pub struct SweepArgs {
 }
 
 #[derive(Args)]
+pub struct TransferArgs {
+    /// Config file (TOML; every key optional, defaults as in experiments/transfer.toml).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+    /// Output folder [default: experiments/results/transfer].
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Worker threads [default: all cores]; the results do not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+}
+
+#[derive(Args)]
 pub struct MergeArgs {
     /// The folder holding the shard folders `shard-I-of-N` (as `--shard` writes them).
     #[arg(long)]
@@ -84,8 +100,71 @@ pub fn run(cmd: &ExperimentCommand) -> Result<()> {
         ExperimentCommand::Regimes(a) => sweep("regimes", a),
         ExperimentCommand::Persistence(a) => sweep("persistence", a),
         ExperimentCommand::Navigation(a) => sweep("navigation", a),
+        ExperimentCommand::Transfer(a) => transfer(a),
         ExperimentCommand::Merge(a) => run_merge(a),
     }
+}
+
+fn transfer(a: &TransferArgs) -> Result<()> {
+    let config = a
+        .config
+        .as_deref()
+        .map_or_else(|| Ok(TransferConfig::default()), TransferConfig::load)?;
+    config.validate()?;
+    if let Some(n) = a.threads {
+        limits::check_count(limits::Quantity::Threads, "--threads", n)?;
+    }
+    let out = a
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("experiments/results/transfer"));
+    let mut inputs: Vec<paths::Named> = a
+        .config
+        .as_deref()
+        .map(|c| paths::named("--config", c))
+        .into_iter()
+        .collect();
+    inputs.extend(
+        config
+            .arenas
+            .iter()
+            .filter_map(|s| paths::name_or_path("the config's `arenas`", s)),
+    );
+    paths::check(&inputs, &[paths::named("--out", &out)])?;
+    let staged = StagedDir::new(&out)?;
+    let t0 = std::time::Instant::now();
+    eprintln!(
+        "transfer: {} training runs ({} held-out robots)",
+        config.trainings(),
+        config.robots
+    );
+    let run = || run_transfer(&config, &Bar::new());
+    let report = match a.threads {
+        None => run(),
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .map_err(|e| Error::invalid(format!("cannot start {n} worker threads: {e}")))?
+            .install(run),
+    }?;
+    report.write(&config, staged.path())?;
+    let secs = t0.elapsed().as_secs_f64();
+    super::write_timing(
+        staged.path(),
+        &serde_json::json!({
+            "seconds_total": secs,
+            "trainings": report.models.len(),
+            "threads": a.threads.unwrap_or_else(rayon::current_num_threads),
+        }),
+    )?;
+    staged.commit()?;
+    super::stdout(&report.markdown)?;
+    eprintln!(
+        "transfer: {} models in {secs:.1} s; wrote {}",
+        report.models.len(),
+        out.join("transfer.md").display()
+    );
+    Ok(())
 }
 
 fn table1(a: &RunArgs) -> Result<()> {

@@ -4,17 +4,13 @@
 
 use crate::calibration::assess::assess;
 use crate::calibration::report::describe;
-use crate::calibration::sweep::{MAX_GAP_MM, MAX_RADIUS_MM};
-use crate::calibration::target::Target;
+use crate::calibration::sweep::{parse_target, parse_values, MAX_GAP_MM, MAX_ROWS};
 use crate::robot::khepera::ir::IrSensors;
 use crate::robot::khepera::profile::{IrProfile, DEFAULT_NAME};
 use crate::support::error::{Error, Result};
 use crate::support::rng::{rng_for, stream};
 use clap::{Args, Subcommand};
 use std::path::PathBuf;
-
-/// Most rows `sweep simulate` writes.
-pub const MAX_ROWS: usize = 2_000_000;
 
 #[derive(Subcommand)]
 pub enum SweepCommand {
@@ -66,61 +62,6 @@ pub fn run(cmd: &SweepCommand) -> Result<()> {
     }
 }
 
-/// `wall` or `cylinder:RADIUS_MM`.
-fn parse_target(s: &str) -> Result<Target> {
-    let bad = || {
-        Error::invalid(format!(
-            "--targets: expected `wall` or `cylinder:RADIUS_MM`, got `{}`",
-            s.escape_debug()
-        ))
-    };
-    match s.split_once(':') {
-        None if s == "wall" => Ok(Target::Wall),
-        Some(("cylinder", r)) => match r.parse::<f64>() {
-            Ok(radius_mm) if radius_mm > 0.0 && radius_mm <= MAX_RADIUS_MM => {
-                Ok(Target::Cylinder { radius_mm })
-            }
-            _ => Err(Error::invalid(format!(
-                "--targets: the cylinder radius must be in (0, {MAX_RADIUS_MM}] mm, got `{}`",
-                r.escape_debug()
-            ))),
-        },
-        _ => Err(bad()),
-    }
-}
-
-/// FROM:TO:STEP or a comma-separated list of values, each in `[lo, hi]`.
-fn parse_values(flag: &str, s: &str, lo: f64, hi: f64) -> Result<Vec<f64>> {
-    let bad = |what: String| Error::invalid(format!("{flag} `{s}`: {what}"));
-    let num = |t: &str| {
-        t.trim()
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| bad(format!("`{t}` is not a finite number")))
-    };
-    let values = match s.split(':').collect::<Vec<_>>()[..] {
-        [a, b, step] => {
-            let (a, b, step) = (num(a)?, num(b)?, num(step)?);
-            if !(step > 0.0 && b >= a) {
-                return Err(bad(
-                    "expected FROM:TO:STEP with TO ≥ FROM and STEP > 0".into()
-                ));
-            }
-            if (b - a) / step >= MAX_ROWS as f64 {
-                return Err(bad(format!("more than {MAX_ROWS} values")));
-            }
-            crate::calibration::sweep::steps(a, b, step)
-        }
-        [_] => s.split(',').map(num).collect::<Result<Vec<f64>>>()?,
-        _ => return Err(bad("expected FROM:TO:STEP or a comma-separated list".into())),
-    };
-    if let Some(v) = values.iter().find(|v| !(lo..=hi).contains(*v)) {
-        return Err(bad(format!("{v} is outside [{lo}, {hi}]")));
-    }
-    Ok(values)
-}
-
 fn simulate(a: &SimulateArgs) -> Result<()> {
     crate::support::paths::check(
         &crate::support::paths::name_or_path("--profile", &a.profile)
@@ -132,7 +73,7 @@ fn simulate(a: &SimulateArgs) -> Result<()> {
     let targets = a
         .targets
         .split(',')
-        .map(parse_target)
+        .map(|t| parse_target("--targets", t))
         .collect::<Result<Vec<_>>>()?;
     let gaps = parse_values("--gaps", &a.gaps, 0.0, MAX_GAP_MM)?;
     let bearings = parse_values("--bearings", &a.bearings, -360.0, 360.0)?;
@@ -169,35 +110,4 @@ fn check(a: &CheckArgs) -> Result<()> {
         describe(&assess(&profile, &rows))
     ))?;
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn targets_and_value_lists() {
-        assert_eq!(parse_target("wall").unwrap(), Target::Wall);
-        assert_eq!(
-            parse_target("cylinder:12.5").unwrap(),
-            Target::Cylinder { radius_mm: 12.5 }
-        );
-        for bad in ["cylinder", "cylinder:-1", "cylinder:x", "box", "wall:3"] {
-            assert!(parse_target(bad).is_err(), "{bad}");
-        }
-        assert_eq!(
-            parse_values("--gaps", "5:9:2", 0.0, 100.0).unwrap(),
-            [5.0, 7.0, 9.0]
-        );
-        assert_eq!(
-            parse_values("--gaps", "1, 4,2", 0.0, 100.0).unwrap(),
-            [1.0, 4.0, 2.0]
-        );
-        for bad in ["5:3:1", "1:5:0", "1:5", "1:nan:1", "-1", "0:1e12:1e-9"] {
-            let e = parse_values("--gaps", bad, 0.0, 100.0)
-                .unwrap_err()
-                .to_string();
-            assert!(e.starts_with("--gaps"), "{bad}: {e}");
-        }
-    }
 }

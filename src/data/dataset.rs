@@ -15,6 +15,7 @@
 //! metres, theta in degrees CCW from +x) and `manifest.json`. Generation is
 //! [`super::generate`]; sets recorded on a robot, [`super::import`].
 
+use crate::robot::khepera::variation::Randomization;
 use crate::robot::khepera::{IrReading, Pose, RobotParams, IR_MAX, N_SENSORS};
 use crate::support::error::{Error, Result};
 use crate::support::io;
@@ -86,6 +87,10 @@ pub struct Manifest {
     /// ([`crate::robot::khepera::profile::IrProfile::hash`]); none for imported readings.
     #[serde(default)]
     pub ir_profile_sha256: Option<String>,
+    /// The distributions the robots were drawn from, for a randomized set
+    /// (`robot.ir` is their centre); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomization: Option<Randomization>,
 }
 
 /// Where a dataset's readings come from.

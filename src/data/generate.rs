@@ -3,10 +3,14 @@
 //! poses; the printed M = 2808 is an erratum), with the 8 IR readings of
 //! each pose simulated. Points are spread over the kinds of surface the
 //! robot faces and over distance bands; with several arenas, each gets the
-//! same points × rotations design.
+//! same points × rotations design. A randomized set (`randomize`) reads
+//! every pose with a freshly drawn robot and every point's scene with drawn
+//! reflectances ([`crate::robot::khepera::variation`]), from a stream of
+//! its own, so the points and the paper's set do not change.
 
 use crate::data::dataset::{ArenaPart, Dataset, Feature, Manifest, Sample, Source, FORMAT_VERSION};
 use crate::robot::khepera::ir::IrSensors;
+use crate::robot::khepera::variation::Randomization;
 use crate::robot::khepera::{Pose, RobotParams, BODY_RADIUS};
 use crate::support::error::{Error, Result};
 use crate::support::limits::{self, Size};
@@ -50,6 +54,10 @@ pub struct DatasetConfig {
     pub seed: u64,
     /// Add sensor noise (false: the noise-free mean response).
     pub noise: bool,
+    /// Draw every pose's robot (and every point's reflectances) from these
+    /// distributions around the sensors' profile; `None`: the paper's one robot.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomize: Option<Randomization>,
 }
 
 impl Default for DatasetConfig {
@@ -61,6 +69,7 @@ impl Default for DatasetConfig {
             rotations: 72,
             seed: 1,
             noise: true,
+            randomize: None,
         }
     }
 }
@@ -281,6 +290,7 @@ impl Dataset {
         )?;
         let mut point_rng = rng_for(config.seed, stream::DATASET_POINTS);
         let mut noise_rng = rng_for(config.seed, stream::DATASET_NOISE);
+        let mut robot_rng = rng_for(config.seed, stream::DATASET_RANDOMIZE);
         let mut samples = Vec::with_capacity(rows);
         let mut strata: Vec<(Feature, String, usize)> = Vec::new();
         let mut parts = Vec::with_capacity(arenas.len());
@@ -289,13 +299,28 @@ impl Dataset {
             let first = parts.len() * config.points;
             let points = choose_points(&arena, config.points, &mut point_rng)?;
             for (i, (p, _, _)) in points.iter().enumerate() {
+                // A randomized set: one scene per point (a raster keeps its reflectance).
+                let scene = match &config.randomize {
+                    Some(r) if arena.raster.is_none() => {
+                        let own: Vec<f64> = arena.obstacles.iter().map(|o| o.reflectance).collect();
+                        let (walls, obstacles) = r.draw_reflectances(&own, &mut robot_rng);
+                        Some(arena.with_reflectances(walls, &obstacles))
+                    }
+                    _ => None,
+                };
+                let scene = scene.as_ref().unwrap_or(&arena);
                 for r in 0..config.rotations {
                     let theta_deg = 360.0 * r as f64 / config.rotations as f64;
                     let pose = Pose::new(p.x, p.y, theta_deg.to_radians());
+                    let drawn = config
+                        .randomize
+                        .as_ref()
+                        .map(|r| r.draw(&sensors.model, &mut robot_rng));
+                    let sensors = drawn.as_ref().unwrap_or(sensors);
                     let ir = if config.noise {
-                        sensors.read(&arena, &pose, Some(&mut noise_rng))
+                        sensors.read(scene, &pose, Some(&mut noise_rng))
                     } else {
-                        sensors.read::<rand_chacha::ChaCha8Rng>(&arena, &pose, None)
+                        sensors.read::<rand_chacha::ChaCha8Rng>(scene, &pose, None)
                     };
                     samples.push(Sample {
                         point: first + i,
@@ -346,6 +371,7 @@ impl Dataset {
             strata,
             source: Source::Simulated,
             ir_profile_sha256: Some(sensors.model.hash()),
+            randomization: config.randomize.clone(),
         };
         Ok(Dataset { manifest, samples })
     }

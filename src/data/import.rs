@@ -53,6 +53,7 @@ pub fn import(path: &Path, arena: &str, profile: Option<&IrProfile>) -> Result<D
         strata: Vec::new(),
         source: Source::Imported,
         ir_profile_sha256: profile.map(IrProfile::hash),
+        randomization: None,
     };
     Ok(Dataset { manifest, samples })
 }

@@ -1,12 +1,13 @@
 //! The paper's experiments and the study built on them: Table 1 (the
 //! ultrasonic simulation, [`table1`]) and the Khepera experiments over one
 //! sweep engine ([`engine`]): Table 2, the P^−q frontier, the regimes and
-//! persistence ([`khepera`] is the one type over them).
+//! persistence ([`khepera`] is the one type over them); and the transfer
+//! of trained models to robots they have never seen ([`transfer`]).
 //!
 //! Files in dependency order: [`pairs`] (the start/goal pairs) → [`row`]
 //! (the one metrics row) → [`report`] (markdown) → [`shard`] → [`engine`]
 //! → [`table2`], [`frontier`], [`regimes`], [`persistence`], [`navigation`] → [`khepera`]
-//! → [`table1`].
+//! → [`table1`] → [`transfer`] (models carried to held-out robots).
 
 pub mod engine;
 pub mod frontier;
@@ -20,6 +21,7 @@ pub mod row;
 pub mod shard;
 pub mod table1;
 pub mod table2;
+pub mod transfer;
 
 use crate::fusion::{PriorChoice, Rule};
 use crate::support::error::{Error, Result};

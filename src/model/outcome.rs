@@ -97,6 +97,9 @@ pub struct DatasetInfo {
     /// SHA-256 of the IR profile the readings were simulated with (from the manifest).
     #[serde(default)]
     pub ir_profile_sha256: Option<String>,
+    /// The distributions of a randomized set (from the manifest).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub randomization: Option<crate::robot::khepera::variation::Randomization>,
 }
 
 impl DatasetInfo {
@@ -123,6 +126,7 @@ impl DatasetInfo {
             points,
             source: d.manifest.source,
             ir_profile_sha256: d.manifest.ir_profile_sha256.clone(),
+            randomization: d.manifest.randomization.clone(),
         }
     }
 }

@@ -4,7 +4,7 @@
 //!
 //! Files in dependency order: [`arena`] → [`map`] → [`ir`] → [`pinfo`] →
 //! [`calibration`] → [`local_maps`] → [`evaluate`] → [`training`] →
-//! [`experiment`] → [`frontier`] → [`curves`]; each also uses this
+//! [`experiment`] → [`frontier`] → [`curves`] → [`transfer`]; each also uses this
 //! folder's helpers.
 
 pub mod arena;
@@ -19,6 +19,7 @@ pub mod map;
 
 pub mod pinfo;
 pub mod training;
+pub mod transfer;
 
 use crate::support::error::{Error, Result};
 use plotters::coord::CoordTranslate;

@@ -21,6 +21,8 @@ pub mod stream {
     pub const DATASET_POINTS: u64 = 10;
     /// Sensor noise of a generated dataset.
     pub const DATASET_NOISE: u64 = 11;
+    /// Robots and scene reflectances of a randomized dataset.
+    pub const DATASET_RANDOMIZE: u64 = 12;
     /// Held-out points of a training run.
     pub const TRAIN_SPLIT: u64 = 30;
     /// Sample order of a training run.
@@ -39,6 +41,12 @@ pub mod stream {
     pub const TABLE1_PAIRS: u64 = 102;
     /// Sensor noise of simulated calibration sweeps (`irmodel sweep simulate`).
     pub const SWEEP_NOISE: u64 = 110;
+    /// Held-out robots of the transfer experiment.
+    pub const TRANSFER_ROBOTS: u64 = 120;
+    /// Noise of their scoring sweeps (seed: robot seed + robot index).
+    pub const TRANSFER_SWEEPS: u64 = 121;
+    /// Noise of their calibration (wall) sweeps.
+    pub const TRANSFER_CALIBRATION: u64 = 122;
 }
 
 /// A ChaCha8 generator for `seed` on one of the [`stream`]s.

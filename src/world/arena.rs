@@ -78,6 +78,21 @@ impl Arena {
         }
     }
 
+    /// The same arena with other reflectances: `walls` for the outer walls,
+    /// `obstacles[k]` for obstacle k (a raster's cells keep theirs).
+    pub fn with_reflectances(&self, walls: f64, obstacles: &[f64]) -> Arena {
+        let mut obs = self.obstacles.clone();
+        for (o, r) in obs.iter_mut().zip(obstacles) {
+            o.reflectance = *r;
+        }
+        let mut a = Arena::new(self.name.clone(), self.size, obs, None);
+        for (_, r) in a.edges.iter_mut().take(4) {
+            *r = walls;
+        }
+        a.raster = self.raster.clone();
+        a
+    }
+
     /// Whether `p` is inside an obstacle or outside the walls.
     pub fn is_occupied(&self, p: Vec2) -> bool {
         let [w, h] = self.size;

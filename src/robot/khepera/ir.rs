@@ -60,11 +60,18 @@ pub struct IrSensors {
 }
 
 impl IrSensors {
+    /// The sensors of `model` at the nominal mounts ([`mounts`]).
     pub fn new(model: IrModel) -> Self {
+        IrSensors::with_mounts(model, mounts())
+    }
+
+    /// The sensors of `model` at the given mounts (a robot whose sensors
+    /// sit a little off the nominal layout, [`super::variation`]).
+    pub fn with_mounts(model: IrModel, mounts: [SensorMount; N_SENSORS]) -> Self {
         let fans = std::array::from_fn(|i| fan(model.cone_half_deg[i], model.rays));
         let mut s = IrSensors {
             model,
-            mounts: mounts(),
+            mounts,
             fans,
             scale: [1.0; N_SENSORS],
         };
@@ -73,6 +80,11 @@ impl IrSensors {
             s.scale[i] = s.model.gain[i] * 500.0 / s.wall_response(i, d, 0.0);
         }
         s
+    }
+
+    /// Where each sensor sits and looks.
+    pub fn mounts(&self) -> &[SensorMount; N_SENSORS] {
+        &self.mounts
     }
 
     /// Unscaled fan response of sensor `i` to a flat white wall at distance

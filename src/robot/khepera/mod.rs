@@ -6,7 +6,8 @@
 //! read as 10-bit values 0–1023.
 //!
 //! Files in dependency order: [`profile`] (the IR model's parameters) →
-//! [`ir`] (the sensors) → [`ir_columns`] (readings in CSV files) →
+//! [`ir`] (the sensors) → [`variation`] (robots drawn around a profile,
+//! for domain randomization) → [`ir_columns`] (readings in CSV files) →
 //! [`drive`] (wheels, encoders, odometry) → [`braitenberg`] (avoidance) →
 //! [`follow`] (pure pursuit along a route) → [`sim`] (the exploring robot).
 
@@ -17,6 +18,7 @@ pub mod ir;
 pub mod ir_columns;
 pub mod profile;
 pub mod sim;
+pub mod variation;
 
 use serde::{Deserialize, Serialize};
 

@@ -52,6 +52,78 @@ pub struct IrProfile {
     pub background_sd: f64,
     /// Rays are cast up to this distance from the sensor, m.
     pub max_range_m: f64,
+    /// How well a fit determined the parameters (`irmodel calibrate`
+    /// writes them); not used by the simulation and not in [`Self::hash`].
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub standard_errors: Option<StandardErrors>,
+}
+
+/// Standard errors of a fitted profile, from the parameter covariance at
+/// the fit (see `calibration::fit`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StandardErrors {
+    /// Residual standard deviation of the fit (counts), which scales them.
+    pub residual_sd: f64,
+    /// Of the background mean, counts.
+    pub background_mean: f64,
+    /// Per sensor, sensor 0 first.
+    pub sensor: [SensorErrors; N_SENSORS],
+}
+
+/// Standard errors of one sensor's fitted parameters (same units as the
+/// parameters).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorErrors {
+    pub gain: f64,
+    pub half_distance_mm: f64,
+    /// Of the effective half distance d½ + λ·ln(gain), the combination of
+    /// gain and d½ the readings determine.
+    pub effective_half_distance_mm: f64,
+    pub decay_mm: f64,
+    pub cone_half_deg: f64,
+    pub incidence_exponent: f64,
+}
+
+impl SensorErrors {
+    /// The six values with their field names, in file order.
+    pub fn fields(&self) -> [(&'static str, f64); 6] {
+        [
+            ("gain", self.gain),
+            ("half_distance_mm", self.half_distance_mm),
+            (
+                "effective_half_distance_mm",
+                self.effective_half_distance_mm,
+            ),
+            ("decay_mm", self.decay_mm),
+            ("cone_half_deg", self.cone_half_deg),
+            ("incidence_exponent", self.incidence_exponent),
+        ]
+    }
+}
+
+impl StandardErrors {
+    /// Every value is finite and non-negative; the message names the field.
+    fn validate(&self) -> Result<(), String> {
+        let globals = [
+            ("standard_errors.residual_sd", self.residual_sd),
+            ("standard_errors.background_mean", self.background_mean),
+        ];
+        let sensors = self.sensor.iter().enumerate().flat_map(|(i, s)| {
+            s.fields()
+                .map(|(f, v)| (format!("standard_errors.sensor[{i}].{f}"), v))
+        });
+        for (name, v) in globals
+            .iter()
+            .map(|(n, v)| (n.to_string(), *v))
+            .chain(sensors)
+        {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("`{name}` must be a finite number ≥ 0, got {v}"));
+            }
+        }
+        Ok(())
+    }
 }
 
 fn ones() -> [f64; N_SENSORS] {
@@ -89,6 +161,7 @@ impl Default for IrProfile {
             background_mean: 3.0,
             background_sd: 3.0,
             max_range_m: 0.08,
+            standard_errors: None,
         }
     }
 }
@@ -203,14 +276,21 @@ impl IrProfile {
                 )?;
             }
         }
-        Ok(())
+        match &self.standard_errors {
+            Some(se) => se.validate(),
+            None => Ok(()),
+        }
     }
 
     /// SHA-256 of the canonical serialisation (compact JSON of the values in
-    /// field order): the same numbers give the same hash, whatever the file's
-    /// comments or layout.
+    /// field order, standard errors left out): the same numbers give the same
+    /// hash, whatever the file's comments or layout.
     pub fn hash(&self) -> String {
-        let json = serde_json::to_string(self).expect("a profile always encodes");
+        let values = IrProfile {
+            standard_errors: None,
+            ..self.clone()
+        };
+        let json = serde_json::to_string(&values).expect("a profile always encodes");
         crate::support::io::sha256_hex(json.as_bytes())
     }
 
@@ -293,6 +373,25 @@ impl IrProfile {
             }
             p.set_sensor(i, fields.map(|v| *v.get_ref()));
         }
+        if let Some(se) = &file.standard_errors {
+            let sensor: [SensorErrors; N_SENSORS] =
+                se.get_ref().sensor.clone().try_into().map_err(|v: Vec<_>| {
+                    bad(
+                        se.span(),
+                        format!(
+                            "expected {N_SENSORS} [[standard_errors.sensor]] tables (sensor 0 first), got {}",
+                            v.len()
+                        ),
+                    )
+                })?;
+            let errors = StandardErrors {
+                residual_sd: se.get_ref().residual_sd,
+                background_mean: se.get_ref().background_mean,
+                sensor,
+            };
+            errors.validate().map_err(|m| bad(se.span(), m))?;
+            p.standard_errors = Some(errors);
+        }
         p.validate().map_err(|m| Error::format(path, m))?; // checked above; kept in step
         Ok(p)
     }
@@ -338,6 +437,22 @@ impl IrProfile {
                 out.push_str(&format!("{} = {v:?}  # {note}\n", f.name));
             }
         }
+        if let Some(se) = &self.standard_errors {
+            out.push_str(&format!(
+                "\n# Standard errors of the fit (same units as the parameters), from the\n\
+                 # parameter covariance at the fit scaled by the residual sd; they\n\
+                 # do not change the simulation. Gain and d½ are not separately\n\
+                 # identifiable: the readings fix d½ + λ·ln(gain) (effective_half_distance_mm).\n\
+                 [standard_errors]\nresidual_sd = {:?}  # counts\nbackground_mean = {:?}  # counts\n",
+                se.residual_sd, se.background_mean
+            ));
+            for (i, s) in se.sensor.iter().enumerate() {
+                out.push_str(&format!("\n# Sensor {i}.\n[[standard_errors.sensor]]\n"));
+                for (f, v) in s.fields() {
+                    out.push_str(&format!("{f} = {v:?}\n"));
+                }
+            }
+        }
         out
     }
 }
@@ -352,6 +467,15 @@ struct ProfileFile {
     rays: Option<Spanned<usize>>,
     max_range_m: Option<Spanned<f64>>,
     sensor: Vec<SensorFile>,
+    standard_errors: Option<Spanned<StandardErrorsFile>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct StandardErrorsFile {
+    residual_sd: f64,
+    background_mean: f64,
+    sensor: Vec<SensorErrors>,
 }
 
 #[derive(Deserialize)]
@@ -384,6 +508,37 @@ mod tests {
         other.decay_mm[3] += 1e-9;
         assert_ne!(other.hash(), d.hash());
         assert!(d.validate().is_ok());
+    }
+
+    #[test]
+    fn standard_errors_round_trip_and_stay_out_of_the_hash() {
+        let e = SensorErrors {
+            gain: 0.4,
+            half_distance_mm: 2.5,
+            effective_half_distance_mm: 0.02,
+            decay_mm: 0.01,
+            cone_half_deg: 0.03,
+            incidence_exponent: 0.02,
+        };
+        let p = IrProfile {
+            standard_errors: Some(StandardErrors {
+                residual_sd: 4.5,
+                background_mean: 0.03,
+                sensor: [e; N_SENSORS],
+            }),
+            ..IrProfile::default()
+        };
+        let text = p.to_toml("");
+        assert_eq!(parse(&text).unwrap(), p);
+        assert_eq!(p.hash(), IrProfile::default().hash());
+        let bad = text.replacen("decay_mm = 0.01", "decay_mm = -0.01", 1);
+        let msg = parse(&bad).unwrap_err().to_string();
+        assert!(
+            msg.contains("standard_errors.sensor[0].decay_mm") && msg.contains("line"),
+            "{msg}"
+        );
+        let short = text.replacen("[[standard_errors.sensor]]", "", 1);
+        assert!(parse(&short).is_err());
     }
 
     #[test]
