@@ -1344,44 +1344,27 @@ fn transfer_report_is_complete_and_reproducible_on_a_tiny_configuration() {
         serde_json::from_str(&std::fs::read_to_string(t.join("a/robots.json")).unwrap()).unwrap();
     assert!(robots[1]["fitted_to_wall"]["standard_errors"].is_object());
     // Bad configs: one line naming the key; nothing written.
-    std::fs::write(t.join("bad.toml"), "robots = 0\n").unwrap();
-    let e = fails(
-        &[
-            "experiment",
-            "transfer",
-            "--config",
-            "bad.toml",
-            "--out",
-            "c",
-        ],
-        t,
-    );
-    assert!(e.contains("robots"), "{e}");
-    std::fs::write(t.join("bad.toml"), "regimes = [\"oracle\"]\n").unwrap();
-    let e = fails(
-        &[
-            "experiment",
-            "transfer",
-            "--config",
-            "bad.toml",
-            "--out",
-            "c",
-        ],
-        t,
-    );
-    assert!(e.contains("bad.toml") && e.contains("oracle"), "{e}");
-    std::fs::write(t.join("bad.toml"), "bearings = \"0:1e12:1e-9\"\n").unwrap();
-    let e = fails(
-        &[
-            "experiment",
-            "transfer",
-            "--config",
-            "bad.toml",
-            "--out",
-            "c",
-        ],
-        t,
-    );
-    assert!(e.contains("bearings"), "{e}");
+    for (config, expect) in [
+        ("robots = 0\n", "robots"),
+        ("regimes = [\"oracle\"]\n", "oracle"),
+        ("bearings = \"0:1e12:1e-9\"\n", "bearings"),
+    ] {
+        std::fs::write(t.join("bad.toml"), config).unwrap();
+        let e = fails(
+            &[
+                "experiment",
+                "transfer",
+                "--config",
+                "bad.toml",
+                "--out",
+                "c",
+            ],
+            t,
+        );
+        assert!(
+            e.contains(expect) && e.contains("bad.toml"),
+            "{config}: {e}"
+        );
+    }
     assert!(!t.join("c").exists());
 }

@@ -123,7 +123,7 @@ fn generate_command(a: &GenerateArgs) -> Result<()> {
         .collect();
     inputs.extend(name_or_path("--ir-profile", &a.ir_profile));
     let spec_file = a.randomize.as_deref().and_then(Randomization::spec_file);
-    inputs.extend(spec_file.map(|f| named("--randomize", Path::new(f))));
+    inputs.extend(spec_file.and_then(|f| name_or_path("--randomize", f)));
     paths::check(&inputs, &[named("--out", &a.out)])?;
     let centre = IrProfile::load(&a.ir_profile)?;
     let (centre, randomize) = match a.randomize.as_deref() {

@@ -75,13 +75,24 @@ impl InverseSensorNet {
     pub fn init(device: &Device, seed: u64, hidden: &[usize]) -> Self {
         let _guard = INIT_LOCK.lock().unwrap_or_else(|e| e.into_inner());
         device.seed(seed);
-        Self::build(device, hidden)
+        Self::build(device, hidden).drawn()
     }
 
     /// A network to load saved weights into (its initial draws are discarded).
     pub fn blank(device: &Device, hidden: &[usize]) -> Self {
         let _guard = INIT_LOCK.lock().unwrap_or_else(|e| e.into_inner());
-        Self::build(device, hidden)
+        Self::build(device, hidden).drawn()
+    }
+
+    /// Draws every weight now: burn initialises a parameter lazily, on its
+    /// first use, and that draw must happen under [`INIT_LOCK`] (trainings
+    /// running in parallel would otherwise interleave their draws from the
+    /// global generator, and a seed would no longer fix the weights).
+    fn drawn(self) -> Self {
+        for l in self.layers() {
+            let _ = l.weight.val();
+        }
+        self
     }
 
     fn layers(&self) -> impl Iterator<Item = &Linear> {

@@ -1,6 +1,7 @@
 //! `experiment transfer`: skill on held-out robots by training regime, one
 //! panel per target; per architecture, each robot's skill (small dots) and
-//! the mean ± 95 % CI over robots (large dot and bar).
+//! the mean ± 95 % CI over robots (large dot and bar); the zero line is
+//! the base rate.
 
 use super::{draw_legend, font, render_png, xy_chart, DrawResult, PALETTE};
 use crate::evaluation::stats::mean_ci95;
@@ -39,8 +40,14 @@ fn draw_panel(area: &super::Canvas, panel: &Panel, regimes: &[&str]) -> DrawResu
         .flat_map(|s| s.skills.iter().flatten().copied())
         .filter(|v| v.is_finite())
         .collect();
-    let lo = all.iter().copied().fold(0.0f64, f64::min) - 0.05;
-    let hi = all.iter().copied().fold(0.0f64, f64::max) + 0.05;
+    // The skills' own range (a margin each side), so small gaps show.
+    let lo = all.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = all.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let (lo, hi) = if lo.is_finite() {
+        (lo - 0.05, hi + 0.05)
+    } else {
+        (-0.05, 0.05)
+    };
     let n = regimes.len() as f64;
     let mut c = xy_chart(
         area,
