@@ -1273,6 +1273,13 @@ fn randomized_datasets_record_their_draws_and_refuse_bad_specs() {
     std::fs::write(t.join("spread.toml"), "sigma = 2\n").unwrap();
     let e = fails(&["dataset", "--randomize", "spread.toml", "--out", "x"], t);
     assert!(e.contains("spread.toml") && e.contains("sigma"), "{e}");
+    for empty in ["", "around:"] {
+        let e = fails(&["dataset", "--randomize", empty, "--out", "x"], t);
+        assert!(
+            e.contains("--randomize") && e.contains("around:PROFILE"),
+            "{e}"
+        );
+    }
     let e = fails(&["dataset", "--randomize", "missing.toml", "--out", "x"], t);
     assert!(e.contains("missing.toml"), "{e}");
     assert!(!t.join("x").exists(), "no output from a failed run");

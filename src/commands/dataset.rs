@@ -133,7 +133,8 @@ fn generate_command(a: &GenerateArgs) -> Result<()> {
             )))
         }
         Some(spec) => {
-            let (c, r) = Randomization::resolve(spec, &centre)?;
+            let (c, r) = Randomization::resolve(spec, &centre)
+                .map_err(|e| e.for_flags(&[("randomize", "--randomize")]))?;
             (c, Some(r))
         }
         None => (centre, None),

@@ -227,6 +227,16 @@ impl Randomization {
                 Randomization::population(spec, &Spread::default()),
             ));
         }
+        let path = spec.strip_prefix("around:").unwrap_or(spec);
+        if path.trim().is_empty() {
+            return Err(Error::field(
+                "randomize",
+                format!(
+                    "must be `default`, a spread file or `around:PROFILE`, got `{}`",
+                    spec.escape_debug()
+                ),
+            ));
+        }
         if let Some(path) = spec.strip_prefix("around:") {
             let fitted = IrProfile::load(path)?;
             let r = Randomization::around(spec, &fitted, &Spread::default(), AroundRule::default())
