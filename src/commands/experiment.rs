@@ -138,15 +138,7 @@ fn transfer(a: &TransferArgs) -> Result<()> {
         config.trainings(),
         config.robots
     );
-    let run = || run_transfer(&config, &Bar::new());
-    let report = match a.threads {
-        None => run(),
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .map_err(|e| Error::invalid(format!("cannot start {n} worker threads: {e}")))?
-            .install(run),
-    }?;
+    let report = crate::experiment::on_threads(a.threads, || run_transfer(&config, &Bar::new()))??;
     report.write(&config, staged.path())?;
     let secs = t0.elapsed().as_secs_f64();
     super::write_timing(

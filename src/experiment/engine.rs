@@ -445,16 +445,9 @@ pub fn run<M: InverseModel + Sync>(
             .collect()
     };
     // `collect` keeps the units' order, whatever thread ran which unit.
-    let parts: Vec<SweepOutput> = match threads {
-        None => work(),
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build()
-            .map_err(|e| Error::invalid(format!("cannot start {n} worker threads: {e}")))?
-            .install(work),
-    }
-    .into_iter()
-    .collect::<Result<_>>()?;
+    let parts: Vec<SweepOutput> = super::on_threads(threads, work)?
+        .into_iter()
+        .collect::<Result<_>>()?;
     progress.finish();
     let mut out = SweepOutput {
         base_rate: model.base_rate(),

@@ -26,6 +26,19 @@ pub mod transfer;
 use crate::fusion::{PriorChoice, Rule};
 use crate::support::error::{Error, Result};
 
+/// Runs `work` on the global rayon pool, or on a pool of `threads` workers
+/// (at least 1) when given; the work's results must not depend on it.
+pub fn on_threads<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> Result<T> {
+    match threads {
+        None => Ok(work()),
+        Some(n) => Ok(rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| Error::invalid(format!("cannot start {n} worker threads: {e}")))?
+            .install(work)),
+    }
+}
+
 /// The floor under μ when A* reads a map (`mu_floor`) is a probability.
 pub fn check_mu_floor(mu_floor: f64) -> Result<()> {
     if (0.0..=1.0).contains(&mu_floor) {

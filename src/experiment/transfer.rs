@@ -27,6 +27,7 @@
 //! [`crate::model::evaluate`]) on each robot's scoring sweeps, per target;
 //! a regime's gap to `true` is paired by robot (mean ± 95 % CI over robots).
 
+use super::report::format_ci;
 use crate::calibration::fit::{calibrate, FitConfig};
 use crate::calibration::sweep::{self, parse_target, parse_values, SweepRow, MAX_GAP_MM};
 use crate::calibration::target::Target;
@@ -583,15 +584,6 @@ fn targets(rows: &[TransferRow]) -> Vec<String> {
     t
 }
 
-fn ci(values: &[f64]) -> String {
-    let (m, h) = mean_ci95(values);
-    if h.is_finite() {
-        format!("{m:.3} ± {h:.3}")
-    } else {
-        format!("{m:.3}")
-    }
-}
-
 /// The report: mean skills, paired gaps to `true`, and the matrix by robot.
 fn markdown(config: &TransferConfig, rows: &[TransferRow]) -> String {
     let targets = targets(rows);
@@ -625,7 +617,7 @@ fn markdown(config: &TransferConfig, rows: &[TransferRow]) -> String {
                     .into_iter()
                     .map(|(_, x)| x)
                     .collect();
-                s.push_str(&format!(" {} |", ci(&v)));
+                s.push_str(&format!(" {} |", format_ci(&v, 3)));
             }
             s.push('\n');
         }
@@ -666,7 +658,7 @@ fn markdown(config: &TransferConfig, rows: &[TransferRow]) -> String {
                     } else {
                         " short"
                     };
-                    s.push_str(&format!(" {}{verdict} |", ci(&gaps)));
+                    s.push_str(&format!(" {}{verdict} |", format_ci(&gaps, 3)));
                 }
                 s.push('\n');
             }
