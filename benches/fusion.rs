@@ -135,7 +135,11 @@ fn online(c: &mut Criterion) {
     group.throughput(Throughput::Elements((stream.len() * rules.len()) as u64));
     let model = Prior::of_base_rate(0.116).unwrap();
     for (label, prior) in [("paper prior", Prior::PAPER), ("model prior", model)] {
-        let schemes: Vec<(Rule, Prior)> = rules.iter().map(|&r| (r, prior)).collect();
+        let schemes: Vec<(Rule, Prior)> = rules
+            .iter()
+            .filter_map(|m| m.rule())
+            .map(|r| (r, prior))
+            .collect();
         group.bench_function(format!("update/{} rules, {label}", rules.len()), |b| {
             b.iter(|| {
                 let mut f = OnlineFusion::new(&schemes, CELLS, None);

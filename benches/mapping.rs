@@ -9,8 +9,10 @@ use irmodel::data::generate::DatasetConfig;
 use irmodel::fusion::Rule;
 use irmodel::fusion::{EvidenceGrid, Prior};
 use irmodel::mapping::config::MapConfig;
+use irmodel::mapping::config::PoseSource;
 use irmodel::mapping::explore::explore;
-use irmodel::mapping::survey::survey_online;
+use irmodel::mapping::forward::{self, ForwardConfig};
+use irmodel::mapping::survey::{survey_online, Record};
 use irmodel::model::{train, InverseSensorModel, TrainConfig};
 use irmodel::robot::khepera::ir::IrSensors;
 use irmodel::robot::khepera::profile::IrProfile;
@@ -133,13 +135,60 @@ fn benches(c: &mut Criterion) {
                     &model,
                     &cfg,
                     &[(Rule::J5, Prior::PAPER)],
-                    true,
-                    |_, _| {},
+                    Record {
+                        path: true,
+                        readings: false,
+                    },
+                    |_, _, _| {},
                 )
                 .unwrap(),
             )
         })
     });
+    // The forward map of a default run's 8000 readings (true pose), one
+    // pass: the index, the start's log-likelihoods, one pass of every move,
+    // the posterior (a search to convergence takes 3–6 passes, `map`'s
+    // `forward.moves`).
+    let truth = MapConfig {
+        pose: PoseSource::Truth,
+        ..MapConfig::default()
+    };
+    let (start, start_prior) = forward::start_scheme(model.metadata().base_rate);
+    let survey = survey_online(
+        &arena,
+        &model,
+        &truth,
+        &[(start, start_prior)],
+        Record {
+            path: false,
+            readings: true,
+        },
+        |_, _, _| {},
+    )
+    .unwrap();
+    let occupied: Vec<bool> = survey.map(0).data.iter().map(|&p| p > 0.5).collect();
+    {
+        let config = ForwardConfig {
+            passes: 1,
+            ..ForwardConfig::default()
+        };
+        g.bench_function("forward map of 1000 iterations, one pass", |b| {
+            b.iter(|| {
+                black_box(
+                    forward::forward_map(
+                        survey.spec,
+                        &sensors,
+                        &survey.readings,
+                        &occupied,
+                        start_prior.initial,
+                        &config,
+                        |_, _| {},
+                    )
+                    .unwrap(),
+                )
+            })
+        });
+    }
     g.finish();
 }
 

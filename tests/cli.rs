@@ -1375,3 +1375,137 @@ fn transfer_report_is_complete_and_reproducible_on_a_tiny_configuration() {
     }
     assert!(!t.join("c").exists());
 }
+
+#[test]
+fn forward_maps_simulated_and_recorded_runs_and_refuses_bad_input() {
+    let tmp = tempfile::tempdir().unwrap();
+    let m = model_dir().to_str().unwrap();
+    // `map --fusion forward` with `extra`, into `out`: run to succeed, or to fail.
+    let map = |extra: &[&str], out: &str, succeed: bool| {
+        let mut args = vec!["map", "--fusion", "forward", "--model", m, "--out", out];
+        args.extend_from_slice(extra);
+        if succeed {
+            ok(&args, tmp.path())
+        } else {
+            fails(&args, tmp.path())
+        }
+    };
+    let run_json = |out: &str| -> serde_json::Value {
+        serde_json::from_slice(&std::fs::read(tmp.path().join(out).join("run.json")).unwrap())
+            .unwrap()
+    };
+    let sim = [
+        "--iterations",
+        "150",
+        "--resolution",
+        "0.01",
+        "--pose",
+        "truth",
+    ];
+    map(&sim, "sim", true);
+    let run = run_json("sim");
+    let ll: Vec<f64> = run["forward"]["log_likelihood"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    assert_eq!(
+        ll.len(),
+        run["forward"]["passes_run"].as_u64().unwrap() as usize + 1
+    );
+    assert!(ll.windows(2).all(|w| w[1] >= w[0]), "{ll:?}");
+    assert_eq!(run["fusion"], "forward");
+    for f in [
+        "map.csv",
+        "observed.csv",
+        "map.pgm",
+        "map.yaml",
+        "map.png",
+        "trajectory.csv",
+    ] {
+        assert!(tmp.path().join("sim").join(f).exists(), "{f} missing");
+    }
+    // A recorded run: readings at poses, as `dataset import` reads them.
+    let poses = [
+        "0.1,0.1", "0.3,0.15", "0.45,0.3", "0.3,0.5", "0.1,0.45", "0.5,0.5",
+    ];
+    let mut args = vec!["sense".to_string()];
+    let mut rows = Vec::new();
+    for p in poses {
+        for t in [0, 90, 180, 270] {
+            args.push("--pose".into());
+            args.push(format!("{p},{t}"));
+            rows.push(format!("{p},{t}"));
+        }
+    }
+    let args: Vec<&str> = args.iter().map(String::as_str).collect();
+    let readings = ok(&args, tmp.path());
+    let mut csv = String::from("x,y,theta_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7\n");
+    for (pose, r) in rows.iter().zip(readings.lines()) {
+        csv.push_str(&format!("{pose},{}\n", r.trim().replace(' ', ",")));
+    }
+    std::fs::write(tmp.path().join("rec.csv"), &csv).unwrap();
+    let rec = [
+        "--recorded",
+        "rec.csv",
+        "--arena",
+        "l-obstacle",
+        "--resolution",
+        "0.01",
+    ];
+    map(&rec, "rec", true);
+    let run = run_json("rec");
+    assert_eq!(run["iterations_run"], 24);
+    assert_eq!(run["recorded"], "rec.csv");
+    assert!(run["forward"]["log_likelihood"].as_array().unwrap().len() >= 2);
+    assert!(!tmp.path().join("rec/trajectory.csv").exists());
+    // The same recording by an inverse rule.
+    ok(
+        &[
+            "map",
+            "--fusion",
+            "j5",
+            "--model",
+            m,
+            "--recorded",
+            "rec.csv",
+            "--arena",
+            "l-obstacle",
+            "--resolution",
+            "0.01",
+            "--out",
+            "rec-j5",
+        ],
+        tmp.path(),
+    );
+    // Bad input: one line each, and nothing written.
+    std::fs::write(
+        tmp.path().join("empty.csv"),
+        "x,y,theta_deg,ir0,ir1,ir2,ir3,ir4,ir5,ir6,ir7\n",
+    )
+    .unwrap();
+    let e = map(
+        &["--recorded", "empty.csv", "--arena", "l-obstacle"],
+        "bad1",
+        false,
+    );
+    assert!(e.contains("empty.csv") && e.contains("no data rows"), "{e}");
+    let e = map(&["--passes", "0"], "bad2", false);
+    assert!(e.contains("--passes") && e.contains(">= 1"), "{e}");
+    let quiet = irmodel::robot::khepera::profile::IrProfile {
+        noise_rel: 0.0,
+        background_sd: 0.0,
+        ..Default::default()
+    };
+    std::fs::write(tmp.path().join("quiet.toml"), quiet.to_toml("no noise")).unwrap();
+    let e = map(&["--ir-profile", "quiet.toml"], "bad3", false);
+    assert!(e.contains("noise model"), "{e}");
+    // clap refuses a simulation flag beside --recorded (its usage text is not one line)
+    let mut args = vec!["map", "--fusion", "forward", "--model", m, "--out", "bad4"];
+    args.extend(["--recorded", "rec.csv", "--seed", "3"]);
+    assert!(!irmodel(&args, tmp.path()).status.success());
+    for d in ["bad1", "bad2", "bad3", "bad4"] {
+        assert!(!tmp.path().join(d).exists(), "{d} written");
+    }
+}

@@ -24,9 +24,11 @@ use crate::evaluation::drive::{drive_route, DriveConfig, DriveEnd};
 use crate::evaluation::metrics::{perimeter_distances, route_totals, score_map};
 use crate::evaluation::routes::{judge_routes, oracle_lengths, PairPoints, ROBOT_RADIUS_M};
 use crate::evaluation::stats::mean;
-use crate::fusion::{OnlineFusion, Prior, PriorChoice, Rule};
+use crate::fusion::{CellCounters, OnlineFusion, Prior, PriorChoice, Rule};
 use crate::mapping::config::{ExplorePolicy, MapConfig, PoseSource};
-use crate::mapping::survey::survey_online;
+use crate::mapping::forward::{forward_map, Reading};
+use crate::mapping::method::{self, Method};
+use crate::mapping::survey::{survey_online, Record};
 use crate::mapping::InverseModel;
 use crate::planning::astar::{Connectivity, PlanOptions};
 use crate::planning::costmap::CostmapConfig;
@@ -171,7 +173,8 @@ pub struct KeptMap {
     /// The prior's label (`paper`, `model`, or the number).
     pub prior: String,
     pub map: ProbabilityGrid,
-    /// Readings per cell (the same for every rule and prior of a unit).
+    /// Readings per cell (the same for every inverse rule and prior of a
+    /// unit; a forward map's own, [`crate::mapping::forward::ForwardMap::reach`]).
     pub observed: Grid<u32>,
     /// Per planner (its row label): the waypoints of every pair's route
     /// (empty where none was found), the pair's index first.
@@ -202,7 +205,8 @@ pub struct Settings {
     /// `calibrate_every`, `iterations`, `drive.slip_scale`, `pose`,
     /// `explore` and `seed`).
     pub map: MapConfig,
-    pub rules: Vec<Rule>,
+    /// The methods compared: inverse rules, and `forward`.
+    pub rules: Vec<Method>,
     /// The priors every rule fuses under (`paper`, `model`, a number).
     pub priors: Vec<PriorChoice>,
     /// The planners every map is planned on.
@@ -250,12 +254,12 @@ impl Plan {
     /// IR profile, checks the grid's size, draws (or reads) the pairs and
     /// plans their oracle routes.
     pub fn new(settings: Settings) -> Result<Plan> {
-        super::check_unique("rules", &settings.rules, Rule::name)?;
+        super::check_unique("rules", &settings.rules, Method::name)?;
         super::check_unique("priors", &settings.priors, PriorChoice::label)?;
         if settings.routes {
             super::check_unique("planners", &settings.planners, |p| p.name().to_string())?;
         }
-        super::check_own_priors(&settings.rules, &settings.priors)?;
+        super::check_own_priors(&method::rules(&settings.rules), &settings.priors)?;
         settings.axes.validate()?;
         super::check_mu_floor(settings.mu_floor)?;
         settings
@@ -276,6 +280,10 @@ impl Plan {
             Vec::new()
         };
         let sensors = IrSensors::new(settings.map.profile()?);
+        if settings.rules.contains(&Method::Forward) {
+            crate::mapping::forward::check(&sensors, 1, 0.5, &settings.map.forward)
+                .map_err(|e| Error::field("rules", format!("`forward`: {e}")))?;
+        }
         Ok(Plan {
             settings,
             arena,
@@ -344,9 +352,9 @@ impl Plan {
         s.priors.len() * s.rules.len() * planners * checkpoints
     }
 
-    /// Every (rule, prior) a unit fuses, prior-major, with the prior's
-    /// label: the priors resolved against the model's base rate.
-    pub fn schemes(&self, base_rate: Option<f64>) -> Result<Vec<(Rule, Prior, String)>> {
+    /// Every (method, prior) a unit maps with, prior-major, with the
+    /// prior's label: the priors resolved against the model's base rate.
+    pub fn schemes(&self, base_rate: Option<f64>) -> Result<Vec<(Method, Prior, String)>> {
         let mut out = Vec::new();
         for choice in &self.settings.priors {
             let prior = choice
@@ -407,9 +415,11 @@ impl Plan {
     /// Checks the bytes `units` units hold at once, before any model is
     /// loaded: for each unit running concurrently (`threads`, or all
     /// cores, but not more than there are units), the layers of every
-    /// (rule, prior) it fuses ([`super::check_layers`]).
+    /// (method, prior) it maps with, and the forward map's start
+    /// ([`super::check_layers`]).
     pub fn check_memory(&self, units: usize, threads: Option<usize>) -> Result<()> {
-        let schemes = self.settings.priors.len() * self.settings.rules.len();
+        let forward = usize::from(self.settings.rules.contains(&Method::Forward));
+        let schemes = self.settings.priors.len() * self.settings.rules.len() + forward;
         let concurrent = threads
             .unwrap_or_else(rayon::current_num_threads)
             .min(units)
@@ -441,7 +451,7 @@ pub fn run<M: InverseModel + Sync>(
     let work = || -> Vec<Result<SweepOutput>> {
         use rayon::prelude::*;
         mine.par_iter()
-            .map(|u| run_unit(plan, &schemes, model, u, progress))
+            .map(|u| run_unit(plan, &schemes, model.base_rate(), model, u, progress))
             .collect()
     };
     // `collect` keeps the units' order, whatever thread ran which unit.
@@ -461,12 +471,57 @@ pub fn run<M: InverseModel + Sync>(
     Ok(out)
 }
 
-/// One robot run fused by every rule under every prior; at every
+/// Where a unit's maps come from: its online fusion's layers (every
+/// inverse method under every prior, and the forward map's start).
+struct Layout {
+    fused: Vec<(Rule, Prior)>,
+    /// Per scheme, the layer of an inverse method (`None`: the forward map).
+    layer: Vec<Option<usize>>,
+    /// The layer the forward map starts from: Bayes under the model's base
+    /// rate (the corrected inverse map), or under 1/2 without one.
+    start: usize,
+}
+
+impl Layout {
+    fn new(schemes: &[(Method, Prior, String)], base_rate: Option<f64>) -> Layout {
+        let mut fused = Vec::new();
+        let layer = schemes
+            .iter()
+            .map(|(m, p, _)| {
+                m.rule().map(|r| {
+                    fused.push((r, *p));
+                    fused.len() - 1
+                })
+            })
+            .collect();
+        let first = crate::mapping::forward::start_scheme(base_rate);
+        let start = match fused.iter().position(|f| *f == first) {
+            Some(j) => j,
+            None if schemes.iter().any(|(m, _, _)| *m == Method::Forward) => {
+                fused.push(first);
+                fused.len() - 1
+            }
+            None => 0,
+        };
+        Layout {
+            fused,
+            layer,
+            start,
+        }
+    }
+
+    fn forward(&self) -> bool {
+        self.layer.iter().any(Option::is_none)
+    }
+}
+
+/// One robot run mapped by every method under every prior; at every
 /// checkpoint (the unit's iterations, or each of the checkpoints) one row
-/// per prior, rule and planner.
+/// per prior, method and planner.
 fn run_unit<M: InverseModel>(
     plan: &Plan,
-    schemes: &[(Rule, Prior, String)],
+    schemes: &[(Method, Prior, String)],
+    base_rate: Option<f64>,
     model: &M,
     unit: &Unit,
     progress: &(dyn Progress + Sync),
@@ -485,15 +540,20 @@ fn run_unit<M: InverseModel>(
     } else {
         vec![unit.regime.iterations]
     };
-    let fused: Vec<(Rule, Prior)> = schemes.iter().map(|(r, p, _)| (*r, *p)).collect();
+    let layout = Layout::new(schemes, base_rate);
     let mut out = SweepOutput::default();
     let mut failed: Option<Error> = None;
-    let at = |it: usize, fusion: &OnlineFusion, out: &mut SweepOutput| -> Result<()> {
+    let at = |it: usize, fusion: &OnlineFusion, readings: &[Reading], out: &mut SweepOutput| {
         let regime = Regime {
             iterations: it,
             ..unit.regime
         };
-        checkpoint_rows(plan, schemes, unit, regime, fusion, keep, out)
+        let fused = Fused {
+            layout: &layout,
+            fusion,
+            readings,
+        };
+        checkpoint_rows(plan, schemes, unit, regime, &fused, keep, out)
     };
     let track = (s.coverage_every > 0).then(|| CoverageTrack::new(&plan.ideal));
     let mut coverage = Vec::new();
@@ -501,15 +561,18 @@ fn run_unit<M: InverseModel>(
         &plan.arena,
         model,
         &cfg,
-        &fused,
-        keep && unit.index == 0,
-        |it, fusion| {
+        &layout.fused,
+        Record {
+            path: keep && unit.index == 0,
+            readings: layout.forward(),
+        },
+        |it, fusion, readings| {
             progress.advance(1);
             if let Some(t) = track.as_ref().filter(|_| it % s.coverage_every == 0) {
                 coverage.push((it, t.share(fusion.counters())));
             }
             if failed.is_none() && checkpoints.contains(&it) {
-                if let Err(e) = at(it, fusion, &mut out) {
+                if let Err(e) = at(it, fusion, readings, &mut out) {
                     failed = Some(e);
                 }
             }
@@ -520,7 +583,7 @@ fn run_unit<M: InverseModel>(
     }
     // A run that frontier exploration ended early holds its map from then on.
     for &it in checkpoints.iter().filter(|&&it| it > run.iterations) {
-        at(it, &run.fusion, &mut out)?;
+        at(it, &run.fusion, &run.readings, &mut out)?;
     }
     for m in &mut out.maps {
         m.path = run.true_path.clone();
@@ -540,31 +603,71 @@ fn run_unit<M: InverseModel>(
     Ok(out)
 }
 
-/// The rows of every scheme's map as `fusion` holds it, at `regime`: the
+/// A unit's fusion so far, with its layout and the readings kept.
+struct Fused<'a> {
+    layout: &'a Layout,
+    fusion: &'a OnlineFusion,
+    readings: &'a [Reading],
+}
+
+impl Fused<'_> {
+    /// The map of scheme `k` (under `prior`) with its per-cell counters:
+    /// an inverse method's layer, or the forward map of the readings so far.
+    fn map(
+        &self,
+        plan: &Plan,
+        k: usize,
+        prior: &Prior,
+    ) -> Result<(ProbabilityGrid, std::borrow::Cow<'_, CellCounters>)> {
+        if let Some(j) = self.layout.layer[k] {
+            let map = Grid {
+                spec: plan.spec,
+                data: self.fusion.probabilities(j),
+            };
+            return Ok((map, std::borrow::Cow::Borrowed(self.fusion.counters())));
+        }
+        let start: Vec<bool> = self
+            .fusion
+            .probabilities(self.layout.start)
+            .iter()
+            .map(|&p| p > 0.5)
+            .collect();
+        let f = forward_map(
+            plan.spec,
+            &plan.sensors,
+            self.readings,
+            &start,
+            prior.initial,
+            &plan.settings.map.forward,
+            |_, _| {},
+        )?;
+        let counters = f.counters();
+        Ok((f.map, std::borrow::Cow::Owned(counters)))
+    }
+}
+
+/// The rows of every scheme's map as `fused` holds it, at `regime`: the
 /// map's scores and diagnostics, and per planner its routes judged in the
 /// true arena and driven. With `keep`, the maps and their routes too.
 fn checkpoint_rows(
     plan: &Plan,
-    schemes: &[(Rule, Prior, String)],
+    schemes: &[(Method, Prior, String)],
     unit: &Unit,
     regime: Regime,
-    fusion: &OnlineFusion,
+    fused: &Fused<'_>,
     keep: bool,
     out: &mut SweepOutput,
 ) -> Result<()> {
     let s = &plan.settings;
-    let counts = fusion.counters();
-    let unknown: Vec<bool> = (0..counts.len()).map(|i| !counts.observed(i)).collect();
     let planners = if s.routes {
         plan.planners()
     } else {
         Vec::new()
     };
-    for (k, (rule, _, prior)) in schemes.iter().enumerate() {
-        let map = Grid {
-            spec: plan.spec,
-            data: fusion.probabilities(k),
-        };
+    for (k, (method, p, prior)) in schemes.iter().enumerate() {
+        let (map, counts) = fused.map(plan, k, p)?;
+        let counts = counts.as_ref();
+        let unknown: Vec<bool> = (0..counts.len()).map(|i| !counts.observed(i)).collect();
         let scores = score_map(&map, &plan.ideal)?;
         let mut kept_routes = Vec::new();
         let mut route_cells = Vec::new();
@@ -574,7 +677,7 @@ fn checkpoint_rows(
                 regime,
                 base_cost,
                 row: ResultRow {
-                    method: rule.name(),
+                    method: method.name(),
                     prior: prior.clone(),
                     planner: planner.to_string(),
                     seed: unit.seed,
@@ -614,7 +717,7 @@ fn checkpoint_rows(
                 unit: unit.index,
                 regime,
                 seed: unit.seed,
-                method: rule.name(),
+                method: method.name(),
                 prior: prior.clone(),
                 map,
                 observed: Grid {
@@ -738,10 +841,10 @@ mod tests {
             arena: "khepera-maze".into(),
             map,
             rules: vec![
-                Rule::Bayes { prior: 0.5 },
-                Rule::J2,
-                Rule::Pow(0.3),
-                Rule::TBayes(0.5),
+                Rule::Bayes { prior: 0.5 }.into(),
+                Rule::J2.into(),
+                Rule::Pow(0.3).into(),
+                Rule::TBayes(0.5).into(),
             ],
             priors: vec![PriorChoice::Paper, PriorChoice::Value(0.2)],
             planners: vec![PlannerKind::Paper],
@@ -811,10 +914,46 @@ mod tests {
     }
 
     #[test]
+    fn the_forward_map_is_a_row_of_its_own_on_the_same_readings() {
+        let mut settings = plan().settings().clone();
+        settings.rules = vec![Rule::J2.into(), Method::Forward];
+        settings.axes.calibrate_every = vec![20];
+        settings.axes.iterations = vec![60];
+        settings.axes.base_cost = vec![0.0];
+        let plan = Plan::new(settings.clone()).unwrap();
+        let us = plan.units(&[1]);
+        let one = run(&plan, &Toy, &us, None, Some(1), &Silent).unwrap();
+        let two = run(&plan, &Toy, &us, None, Some(2), &Silent).unwrap();
+        assert_eq!(format!("{:?}", one.rows), format!("{:?}", two.rows));
+        // per prior: j2, forward
+        let methods: Vec<&str> = one.rows.iter().map(|r| r.row.method.as_str()).collect();
+        assert_eq!(methods, ["j2", "forward", "j2", "forward"]);
+        let get = |i: usize, m: Metric| one.rows[i].row.get(m);
+        assert!(get(1, Metric::Fitness).is_some_and(|f| f > 0.0 && f <= 1.0));
+        // The forward map observes the cells its readings see, not the local maps'.
+        assert!(get(1, Metric::Coverage).is_some_and(|c| c > 0.0));
+        assert_ne!(get(0, Metric::Coverage), get(1, Metric::Coverage));
+        assert_eq!(get(0, Metric::Coverage), get(2, Metric::Coverage));
+        assert_ne!(get(1, Metric::Fitness), get(3, Metric::Fitness));
+        // A profile without a noise model is refused when the plan is made.
+        let dir = tempfile::tempdir().unwrap();
+        let quiet = dir.path().join("quiet.toml");
+        let profile = crate::robot::khepera::profile::IrProfile {
+            noise_rel: 0.0,
+            background_sd: 0.0,
+            ..Default::default()
+        };
+        std::fs::write(&quiet, profile.to_toml("no noise")).unwrap();
+        settings.map.ir_profile = Some(quiet.display().to_string());
+        let e = Plan::new(settings).unwrap_err().to_string();
+        assert!(e.contains("forward") && e.contains("noise model"), "{e}");
+    }
+
+    #[test]
     fn settings_are_checked_and_the_work_bounded() {
         let base = plan().settings().clone();
         let mut bad = base.clone();
-        bad.rules.push(Rule::J2);
+        bad.rules.push(Rule::J2.into());
         let e = Plan::new(bad).unwrap_err().to_string();
         assert!(e.contains("rules") && e.contains("twice"), "{e}");
         let mut bad = base.clone();

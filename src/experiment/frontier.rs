@@ -19,6 +19,7 @@ use crate::evaluation::drive::DriveConfig;
 use crate::evaluation::stats::{excludes_zero, mean_ci95};
 use crate::fusion::{PriorChoice, Rule};
 use crate::mapping::config::MapConfig;
+use crate::mapping::method::Method;
 use crate::planning::astar::Connectivity;
 use crate::planning::costmap::CostmapConfig;
 use crate::planning::routes::PlannerKind;
@@ -37,7 +38,7 @@ pub struct FrontierConfig {
     /// The exponents q of `pow:q` (a log grid).
     pub q: Vec<f64>,
     /// Named rules at their own rows; the first is the baseline of the paired differences.
-    pub rules: Vec<Rule>,
+    pub rules: Vec<Method>,
     /// The priors every rule fuses under (`paper`, `model`, a probability).
     pub priors: Vec<PriorChoice>,
     /// Weights w of tempered Bayes (`tbayes:w`; w = 1 is Bayes itself).
@@ -68,7 +69,9 @@ impl Default for FrontierConfig {
             q: vec![
                 0.05, 0.075, 0.1, 0.15, 0.2, 0.3, 0.5, 0.7, 1.5, 2.0, 3.0, 4.0,
             ],
-            rules: crate::fusion::pinfo::DEFAULT_RULES.to_vec(),
+            rules: crate::fusion::pinfo::DEFAULT_RULES
+                .map(Method::from)
+                .to_vec(),
             priors: t2.priors,
             tbayes: vec![0.5, 0.25, 0.1],
             base_cost: vec![0.0, 0.01],
@@ -85,17 +88,20 @@ impl Default for FrontierConfig {
 
 impl FrontierConfig {
     /// Every rule of the sweep: the named rules, `pow:q`, then `tbayes:w`.
-    pub fn all_rules(&self) -> Result<Vec<Rule>> {
+    pub fn all_rules(&self) -> Result<Vec<Method>> {
         let mut rules = self.rules.clone();
         for &q in &self.q {
             rules.push(
-                Rule::parse(&format!("pow:{q}")).map_err(|e| Error::field("q", e.to_string()))?,
+                Rule::parse(&format!("pow:{q}"))
+                    .map_err(|e| Error::field("q", e.to_string()))?
+                    .into(),
             );
         }
         for &w in &self.tbayes {
             rules.push(
                 Rule::parse(&format!("tbayes:{w}"))
-                    .map_err(|e| Error::field("tbayes", e.to_string()))?,
+                    .map_err(|e| Error::field("tbayes", e.to_string()))?
+                    .into(),
             );
         }
         Ok(rules)
@@ -103,7 +109,7 @@ impl FrontierConfig {
 
     /// The frontier as a sweep: one regime, every rule, each λ.
     pub fn settings(&self) -> Result<Settings> {
-        if self.rules.first() != Some(&Rule::Bayes { prior: 0.5 }) {
+        if self.rules.first() != Some(&Method::Inverse(Rule::Bayes { prior: 0.5 })) {
             return Err(Error::field(
                 "rules",
                 "must start with `bayes`, the baseline",

@@ -7,7 +7,8 @@
 //!
 //! Output layout of a run, in `dir`: `pairs.json`; for table2 every map as
 //! `maps/<method>-<prior>-seed<k>.{pgm,yaml,csv}`, the readings per cell of
-//! every run as `maps/observed-seed<k>.csv`, and unit 0's maps as
+//! every run as `maps/observed-seed<k>.csv` (a forward map's own as
+//! `maps/observed-forward-<prior>-seed<k>.csv`), and unit 0's maps as
 //! `map-<method>-<prior>.png`; then either a shard's `rows.csv` and
 //! `sweep.json`, or the whole run's `config.json` and its tables and plots.
 
@@ -401,7 +402,13 @@ impl Study {
         for m in maps {
             let run = run_stem(self, m);
             let stem = format!("{}-{}-{run}", m.method, m.prior);
-            let observed = format!("observed-{run}.csv");
+            // The inverse rules of a run share its readings per cell; a
+            // forward map observes the cells its own search left visible.
+            let observed = if m.method == crate::mapping::method::FORWARD {
+                format!("observed-{stem}.csv")
+            } else {
+                format!("observed-{run}.csv")
+            };
             crate::world::ros_map::save_map_files(
                 &m.map,
                 &m.observed,
@@ -410,11 +417,11 @@ impl Study {
                 &stem,
             )?;
             files.extend(["pgm", "yaml", "csv"].map(|e| format!("maps/{stem}.{e}")));
-            if !counted.contains(&(m.unit, m.regime.iterations)) {
+            if !counted.contains(&observed) {
                 let text = crate::world::ros_map::counts_csv(&m.observed);
                 io::write_string(&maps_dir.join(&observed), &text)?;
                 files.push(format!("maps/{observed}"));
-                counted.push((m.unit, m.regime.iterations));
+                counted.push(observed);
             }
             for (planner, routes) in &m.routes {
                 let name = format!("routes/{stem}-{planner}.csv");

@@ -19,6 +19,7 @@ use crate::evaluation::drive::DriveConfig;
 use crate::evaluation::stats::mean_ci95;
 use crate::fusion::{PriorChoice, Rule};
 use crate::mapping::config::{ExplorePolicy, MapConfig};
+use crate::mapping::method::Method;
 use crate::planning::astar::Connectivity;
 use crate::planning::costmap::CostmapConfig;
 use crate::planning::routes::PlannerKind;
@@ -34,7 +35,7 @@ pub struct NavigationConfig {
     pub arena: String,
     pub model: Option<PathBuf>,
     /// The rules compared.
-    pub rules: Vec<Rule>,
+    pub rules: Vec<Method>,
     /// The priors every rule fuses under.
     pub priors: Vec<PriorChoice>,
     /// The exploration policies (one robot run per policy and seed).
@@ -60,7 +61,7 @@ impl Default for NavigationConfig {
         NavigationConfig {
             arena: t2.arena,
             model: None,
-            rules: vec![Rule::Bayes { prior: 0.5 }, Rule::J5],
+            rules: vec![Rule::Bayes { prior: 0.5 }.into(), Rule::J5.into()],
             priors: t2.priors,
             explore: vec![ExplorePolicy::Braitenberg, ExplorePolicy::Frontier],
             planners: vec![PlannerKind::Paper, PlannerKind::Costmap],

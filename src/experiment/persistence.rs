@@ -16,8 +16,9 @@ use super::report::{
 use super::row::{rows_csv, Key, Metric, ResultRow, UnitRow};
 use crate::evaluation::drive::DriveConfig;
 use crate::evaluation::stats::mean_ci95;
-use crate::fusion::{PriorChoice, Rule};
+use crate::fusion::PriorChoice;
 use crate::mapping::config::{MapConfig, PoseSource};
+use crate::mapping::method::Method;
 use crate::planning::astar::Connectivity;
 use crate::planning::costmap::CostmapConfig;
 use crate::plot::curves::{plot_curves, Axes as PlotAxes, Curve};
@@ -32,7 +33,7 @@ pub struct PersistenceConfig {
     pub arena: String,
     pub model: Option<PathBuf>,
     /// The rules compared.
-    pub rules: Vec<Rule>,
+    pub rules: Vec<Method>,
     /// The priors every rule fuses under.
     pub priors: Vec<PriorChoice>,
     /// The checkpoints (iterations) of each run; the run lasts the largest.

@@ -12,8 +12,9 @@ use super::report::{
 };
 use super::row::{unit_csv, Metric, Regime, ResultRow, UnitRow};
 use crate::evaluation::drive::DriveConfig;
-use crate::fusion::{PriorChoice, Rule};
+use crate::fusion::PriorChoice;
 use crate::mapping::config::{ExplorePolicy, MapConfig, PoseSource};
+use crate::mapping::method::Method;
 use crate::planning::astar::Connectivity;
 use crate::planning::costmap::CostmapConfig;
 use crate::planning::routes::PlannerKind;
@@ -27,7 +28,7 @@ pub struct RegimesConfig {
     pub arena: String,
     pub model: Option<PathBuf>,
     /// The rules compared; the first is the baseline.
-    pub rules: Vec<Rule>,
+    pub rules: Vec<Method>,
     /// The priors every rule fuses under (`paper`, `model`, a probability).
     pub priors: Vec<PriorChoice>,
     /// The run axes (`calibrate_every`, `iterations`, `slip_scale`) and the base cost λ.
@@ -53,7 +54,9 @@ impl Default for RegimesConfig {
         RegimesConfig {
             arena: t2.arena,
             model: None,
-            rules: crate::fusion::pinfo::DEFAULT_RULES.to_vec(),
+            rules: crate::fusion::pinfo::DEFAULT_RULES
+                .map(Method::from)
+                .to_vec(),
             priors: t2.priors,
             axes: Axes {
                 calibrate_every: vec![50, 250, 0],
@@ -153,7 +156,7 @@ fn markdown(
         "# Regimes: where the rule matters\n\n\
          Arena `{}`, seeds {:?}; every rule fuses the same readings of each run \
          (readings bounded to [{e}, 1 − {e}]; per-update clamp, an ablation: {}; route cost Σ (λ + μ), μ floor {}). For each regime: \
-         coverage and conflict share (the same for every rule), then the per-seed paired \
+         coverage and conflict share (the same for every inverse rule), then the per-seed paired \
          differences against {base} as mean ± 95 % CI, `*` where the CI excludes 0. {PRIOR_NOTE}\n\n",
         config.arena,
         seeds,

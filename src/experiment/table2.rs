@@ -15,8 +15,9 @@ use super::report::{
 use super::row::{result_csv, Metric, ResultRow, PAPER_METRICS};
 use crate::evaluation::drive::DriveConfig;
 use crate::evaluation::metrics::{score_map, MapScores};
-use crate::fusion::{PriorChoice, Rule};
+use crate::fusion::PriorChoice;
 use crate::mapping::config::{MapConfig, PoseSource};
+use crate::mapping::method::Method;
 use crate::planning::astar::Connectivity;
 use crate::planning::costmap::CostmapConfig;
 use crate::planning::routes::PlannerKind;
@@ -34,7 +35,7 @@ pub struct Table2Config {
     /// Model folder; `None`: the built-in default model (trained if missing).
     pub model: Option<PathBuf>,
     /// Fusion rules to compare; the first is the baseline of the paired differences.
-    pub rules: Vec<Rule>,
+    pub rules: Vec<Method>,
     /// The priors every rule fuses under, paired on the same readings:
     /// `paper` (1/2, the reproduction), `model` (the model's base rate π),
     /// or a probability.
@@ -63,7 +64,9 @@ impl Default for Table2Config {
         Table2Config {
             arena: "khepera-maze".into(),
             model: None,
-            rules: crate::fusion::pinfo::DEFAULT_RULES.to_vec(),
+            rules: crate::fusion::pinfo::DEFAULT_RULES
+                .map(Method::from)
+                .to_vec(),
             priors: vec![PriorChoice::Paper, PriorChoice::Model],
             connectivity: Connectivity::Eight,
             planners: vec![PlannerKind::Paper],
@@ -184,7 +187,7 @@ fn markdown(
             ]);
             let name = of(prior);
             sections.push_str(&format!(
-            "## Ours, {name}\n\n{}\n### Paired differences (same robot run per seed, only the fusion differs)\n\n{}\n### Routes judged in the true arena and driven (per {n_pairs} pairs)\n\n{}\n### Diagnostics (what the scores rest on; coverage, updates and conflicts are the same for every rule)\n\n{}\n",
+            "## Ours, {name}\n\n{}\n### Paired differences (same robot run per seed, only the fusion differs)\n\n{}\n### Routes judged in the true arena and driven (per {n_pairs} pairs)\n\n{}\n### Diagnostics (what the scores rest on; coverage, updates and conflicts are the same for every inverse rule; the forward map observes the cells its readings see)\n\n{}\n",
             markdown_table(&headers, &ours),
             markdown_table(&headers, &paired_rows(&at, base, &view)),
             routes_table(&at),

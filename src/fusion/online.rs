@@ -52,6 +52,17 @@ impl CellCounters {
         }
     }
 
+    /// Counts `n` readings `p` of cell `index` at once ([`Self::record`] `n` times).
+    ///
+    /// # Panics
+    /// If `index >= len`.
+    pub fn record_n(&mut self, index: usize, p: f64, n: u32) {
+        if n > 0 {
+            self.record(index, p);
+            self.updates[index] = self.updates[index].saturating_add(n - 1);
+        }
+    }
+
     /// Readings fused into cell `index`.
     pub fn updates(&self, index: usize) -> u32 {
         self.updates[index]

@@ -1,6 +1,7 @@
 //! The settings of one mapping run: the `map` command's flags and the map
 //! keys of the experiment configs.
 
+use super::forward::ForwardConfig;
 use super::frontier::FrontierConfig;
 use crate::fusion::Clamp;
 use crate::robot::khepera::ir::IrProfile;
@@ -105,6 +106,8 @@ pub struct MapConfig {
     pub explore: ExplorePolicy,
     /// The frontier explorer's settings (used with `explore = "frontier"`).
     pub frontier: FrontierConfig,
+    /// The forward map's settings (used by the `forward` method).
+    pub forward: ForwardConfig,
     /// The simulated robot: sensing period, Braitenberg cruise speed and
     /// wander, odometry slip.
     pub robot: ExploreConfig,
@@ -132,6 +135,7 @@ impl MapConfig {
         }
         self.robot.validate().map_err(|e| e.within("robot"))?;
         self.frontier.validate().map_err(|e| e.within("frontier"))?;
+        self.forward.validate().map_err(|e| e.within("forward"))?;
         // Every iteration updates at least one cell: a bound checked before
         // the model (and so the local map's size) is known.
         crate::support::limits::current().check(
@@ -174,6 +178,7 @@ impl Default for MapConfig {
             clamp: None,
             explore: ExplorePolicy::Braitenberg,
             frontier: FrontierConfig::default(),
+            forward: ForwardConfig::default(),
             robot: ExploreConfig::default(),
             ir_profile: None,
         }

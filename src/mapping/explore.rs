@@ -11,7 +11,7 @@ use super::InverseModel;
 use crate::fusion::Prior;
 use crate::robot::khepera::ir::IrSensors;
 use crate::robot::khepera::sim::{random_free_pose, Explorer};
-use crate::robot::khepera::Pose;
+use crate::robot::khepera::{IrReading, Pose};
 use crate::support::error::Result;
 use crate::support::rng::{rng_for, stream};
 use crate::world::arena::Arena;
@@ -21,6 +21,8 @@ use crate::world::grid::GridSpec;
 /// readings, [`crate::fusion::bound`]), the true pose and the pose used.
 pub struct Sensed<'a> {
     pub cells: &'a [usize],
+    /// The eight IR readings the local map came from.
+    pub ir: IrReading,
     pub p: &'a [f64],
     pub true_pose: Pose,
     pub pose: Pose,
@@ -102,6 +104,7 @@ pub fn explore<M: InverseModel>(
             it,
             Sensed {
                 cells: &cells,
+                ir: step.ir,
                 p: &p,
                 true_pose: step.true_pose,
                 pose,

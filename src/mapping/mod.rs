@@ -10,13 +10,17 @@
 //! The global map starts at P = 1/2 everywhere.
 //!
 //! Files in dependency order: [`frontier`] (frontier exploration) →
-//! [`config`] (the settings of a run) → [`reach`] (the cells a local map
-//! covers) → [`explore`] (the loop up to the local map) → [`survey`]
-//! (every rule fused online, the paths kept).
+//! [`forward`] (the forward-model reference map of a run's readings,
+//! Thrun 2003) → [`config`] (the settings of a run) → [`reach`] (the
+//! cells a local map covers) → [`explore`] (the loop up to the local map)
+//! → [`survey`] (every rule fused online, the paths and readings kept) →
+//! [`method`] (a map's method: an inverse rule or the forward map).
 
 pub mod config;
 pub mod explore;
+pub mod forward;
 pub mod frontier;
+pub mod method;
 pub mod reach;
 pub mod survey;
 

@@ -7,6 +7,7 @@
 
 use super::config::MapConfig;
 use super::explore::explore;
+use super::forward::Reading;
 use super::InverseModel;
 use crate::fusion::{OnlineFusion, Prior, Rule};
 use crate::robot::khepera::Pose;
@@ -27,6 +28,9 @@ pub struct OnlineSurvey {
     /// iterations, 48 bytes per iteration).
     pub true_path: Vec<Pose>,
     pub estimated_path: Vec<Pose>,
+    /// Every iteration's readings at the pose used for mapping, if asked
+    /// for (40 bytes per iteration), for the forward map.
+    pub readings: Vec<Reading>,
     /// Number of cell updates over the whole run.
     pub fused_cells: u64,
     pub collisions: u64,
@@ -58,41 +62,96 @@ pub fn observed(spec: GridSpec, fusion: &OnlineFusion) -> Grid<u32> {
     }
 }
 
+/// What a survey keeps besides its evidence grids (both grow with the iterations).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Record {
+    /// The true and the estimated path.
+    pub path: bool,
+    /// The readings at the poses used for mapping.
+    pub readings: bool,
+}
+
 /// Runs [`explore`] and fuses every local map into one evidence grid per
 /// rule and prior of `schemes` as soon as it is read, then drops it, so
-/// memory does not grow with the iterations (the paths are kept only if
-/// `keep_path`). After every iteration `visit` sees its number and the
-/// fusion so far (a progress bar, or maps taken at checkpoints). The
-/// per-update clamp is `config.clamp` (an ablation; `None` by default).
+/// memory does not grow with the iterations (the paths and readings are
+/// kept only as `record` asks). After every iteration `visit` sees its
+/// number, the fusion so far and the readings kept so far (a progress bar,
+/// or maps taken at checkpoints). The per-update clamp is `config.clamp`
+/// (an ablation; `None` by default).
 pub fn survey_online<M: InverseModel>(
     arena: &Arena,
     model: &M,
     config: &MapConfig,
     schemes: &[(Rule, Prior)],
-    keep_path: bool,
-    mut visit: impl FnMut(usize, &OnlineFusion),
+    record: Record,
+    mut visit: impl FnMut(usize, &OnlineFusion, &[Reading]),
 ) -> Result<OnlineSurvey> {
     let len = config.grid_spec(arena)?.len();
     let mut fusion = OnlineFusion::new(schemes, len, config.clamp);
     let (mut true_path, mut estimated_path, mut fused_cells) = (Vec::new(), Vec::new(), 0u64);
+    let mut readings = Vec::new();
     let stats = explore(arena, model, config, |it, s| {
         fusion.update(s.cells, s.p);
         fused_cells += s.cells.len() as u64;
-        if keep_path {
+        if record.path {
             true_path.push(s.true_pose);
             estimated_path.push(s.pose);
         }
-        visit(it, &fusion);
+        if record.readings {
+            readings.push(Reading {
+                pose: s.pose,
+                ir: s.ir,
+            });
+        }
+        visit(it, &fusion, &readings);
     })?;
     Ok(OnlineSurvey {
         spec: stats.spec,
         fusion,
         true_path,
         estimated_path,
+        readings,
         fused_cells,
         collisions: stats.collisions,
         mean_pose_error_m: stats.mean_pose_error_m,
         iterations: stats.iterations,
+    })
+}
+
+/// A recorded run (readings at the poses the robot estimated, in time
+/// order) mapped like [`survey_online`]: each reading's local map is
+/// predicted, bounded and fused into every scheme's grid on `spec`, and
+/// the readings are kept. `visit` sees each reading's number and the
+/// fusion so far. The paths stay empty (a recording has no true pose).
+pub fn survey_recorded<M: InverseModel>(
+    spec: GridSpec,
+    model: &M,
+    config: &MapConfig,
+    readings: &[Reading],
+    schemes: &[(Rule, Prior)],
+    mut visit: impl FnMut(usize, &OnlineFusion),
+) -> Result<OnlineSurvey> {
+    let radius = model.radius_m();
+    super::reach::check_local_size(config, radius)?;
+    let mut fusion = OnlineFusion::new(schemes, spec.len(), config.clamp);
+    let (mut cells, mut local, mut fused_cells) = (Vec::new(), Vec::new(), 0u64);
+    for (i, r) in readings.iter().enumerate() {
+        super::reach::cells_in_reach(&spec, &r.pose, radius, &mut cells, &mut local);
+        let p = crate::fusion::bound_readings(model.predict(&r.ir, &local));
+        fusion.update(&cells, &p);
+        fused_cells += cells.len() as u64;
+        visit(i + 1, &fusion);
+    }
+    Ok(OnlineSurvey {
+        spec,
+        fusion,
+        iterations: readings.len(),
+        true_path: Vec::new(),
+        estimated_path: readings.iter().map(|r| r.pose).collect(),
+        readings: readings.to_vec(),
+        fused_cells,
+        collisions: 0,
+        mean_pose_error_m: f64::NAN,
     })
 }
 
@@ -146,8 +205,11 @@ mod tests {
                 &Constant(0.3),
                 &config,
                 &[(Rule::Bayes { prior: 0.5 }, Prior::PAPER)],
-                true,
-                |_, _| {},
+                Record {
+                    path: true,
+                    readings: false,
+                },
+                |_, _, _| {},
             )
             .unwrap();
             let map = run.map(0);

@@ -4,6 +4,7 @@
 
 use crate::world::arena::{Arena, Raster, Shape};
 use crate::world::geometry::{ray_circle, Vec2};
+use crate::world::grid::GridSpec;
 
 /// A surface hit by a ray.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -48,20 +49,61 @@ impl Arena {
     }
 }
 
-/// Ray-marches a raster arena cell by cell (Amanatides–Woo traversal); the
-/// hit face gives an axis-aligned normal. Reflectance is 1.
+/// Ray-marches a raster arena cell by cell ([`march`]); the hit face gives
+/// an axis-aligned normal. Reflectance is 1.
 fn raster_ray(r: &Raster, origin: Vec2, dir: Vec2, max_range: f64) -> Option<Hit> {
-    let spec = r.grid.spec;
+    march(&r.grid.spec, origin, dir, max_range, |i| r.grid.data[i])
+}
+
+/// The nearest cell of `spec` along a ray for which `occupied(index)`
+/// holds, or the grid's edge (beyond it all is occupied), up to
+/// `max_range` m; a ray that starts off the grid hits at distance 0.
+pub fn march(
+    spec: &GridSpec,
+    origin: Vec2,
+    dir: Vec2,
+    max_range: f64,
+    mut occupied: impl FnMut(usize) -> bool,
+) -> Option<Hit> {
+    let mut hit = None;
+    let inside = walk(spec, origin, dir, max_range, |cell, t, normal| match cell {
+        Some(i) if !occupied(i) => true,
+        _ => {
+            hit = Some(Hit {
+                distance: t,
+                normal,
+                reflectance: 1.0,
+            });
+            false
+        }
+    });
+    if !inside {
+        return Some(Hit {
+            distance: 0.0,
+            normal: dir * -1.0,
+            reflectance: 1.0,
+        });
+    }
+    hit
+}
+
+/// Walks the cells a ray from `origin` in unit direction `dir` enters
+/// (Amanatides–Woo traversal), in order, up to `max_range` m: `visit` gets
+/// each cell's index (`None` once the ray leaves the grid, which ends the
+/// walk), the distance at which the ray enters it and the face's normal
+/// (facing the ray), and returns whether to go on. The cell the ray starts
+/// in is not visited. Returns false if `origin` is off the grid.
+pub fn walk(
+    spec: &GridSpec,
+    origin: Vec2,
+    dir: Vec2,
+    max_range: f64,
+    mut visit: impl FnMut(Option<usize>, f64, Vec2) -> bool,
+) -> bool {
     let res = spec.resolution;
     let (mut col, mut row) = match spec.cell_of(origin) {
         Some(c) => (c.0 as isize, c.1 as isize),
-        None => {
-            return Some(Hit {
-                distance: 0.0,
-                normal: dir * -1.0,
-                reflectance: 1.0,
-            })
-        }
+        None => return false,
     };
     let step_c = if dir.x > 0.0 { 1 } else { -1 };
     let step_r = if dir.y > 0.0 { 1 } else { -1 };
@@ -100,16 +142,13 @@ fn raster_ray(r: &Raster, origin: Vec2, dir: Vec2, max_range: f64) -> Option<Hit
             (t, Vec2::new(0.0, -step_r as f64))
         };
         if t > max_range {
-            return None;
+            return true;
         }
         let outside =
             col < 0 || row < 0 || col as usize >= spec.width || row as usize >= spec.height;
-        if outside || *r.grid.get(col as usize, row as usize) {
-            return Some(Hit {
-                distance: t,
-                normal,
-                reflectance: 1.0,
-            });
+        let cell = (!outside).then(|| spec.index(col as usize, row as usize));
+        if !visit(cell, t, normal) || outside {
+            return true;
         }
     }
 }

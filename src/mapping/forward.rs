@@ -1,0 +1,858 @@
+//! The forward-model reference map (Thrun 2003, "Learning occupancy grid
+//! maps with forward sensor models"): instead of fusing each reading's
+//! local map cell by cell, search for the one map that best explains
+//! *all* of a run's readings under a forward model p(z | m, x), here the
+//! IR simulator itself ([`IrSensors::mean_response_by`]) over the map.
+//!
+//! The model (the README, "The forward-model reference", states it too):
+//! - **Cells** are binary, occupied a priori with probability π (the prior
+//!   the inverse rules fuse under: the model's base rate, or 1/2).
+//! - **The mean reading** of sensor s at pose x is the simulator's
+//!   noise-free response on the map, plus the mean background: every fan
+//!   ray stops at its first occupied cell (occlusion), the grid's edge is
+//!   wall, reflectance is 1, a hit face's normal is axis-aligned.
+//! - **The noise** is Gaussian with variance (ρ² + g_s²)·r² + σ_b² + 1/12
+//!   about it, r the response: the profile's relative noise ρ and background
+//!   σ_b, rounding, and g_s = res/(√12·λ_s), the spread a hit's distance has
+//!   within a cell of side res, through the sensor's decay length λ_s.
+//!   Readings of 0 and 1023 are censored (the mass beyond them). A share ε
+//!   of readings are outliers, uniform over 0–1023 (pose error, reflectance
+//!   and shapes the grid cannot hold).
+//! - **The objective** is log p(z | m) + log p(m), summed over every
+//!   reading of every sensor. Coordinate ascent maximises it: a pass visits
+//!   every cell some reading's rays reach, in index order, and flips it if
+//!   that raises the objective; an index from each cell to those readings
+//!   makes a flip re-evaluate only them. The objective never falls.
+//! - **The output** is each observed cell's conditional posterior
+//!   P(m_c = 1 | m_−c, z) at the final map, its log-odds bounded to ±20.
+//!   A cell is observed if some ray sees it in the final map (reaches it
+//!   within the sensor's sensing range, [`sensing_ranges`], before or at
+//!   the ray's first occupied cell); the others hold π.
+
+use crate::fusion::{CellCounters, Prior, Rule};
+use crate::robot::khepera::ir::IrSensors;
+use crate::robot::khepera::{IrReading, Pose, IR_MAX, N_SENSORS};
+use crate::support::error::{Error, Result};
+use crate::support::limits::{self, Quantity, Size};
+use crate::world::grid::{Grid, GridSpec, ProbabilityGrid};
+use crate::world::ray_cast::{march, walk};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// One sensing iteration's readings at the pose they are mapped with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reading {
+    pub pose: Pose,
+    pub ir: IrReading,
+}
+
+/// The scheme whose map the forward search starts from: Bayes under the
+/// model's base rate π (the corrected inverse map), or under 1/2 for a
+/// model that records no base rate.
+pub fn start_scheme(base_rate: Option<f64>) -> (Rule, Prior) {
+    let prior = base_rate
+        .and_then(|pi| Prior::of_base_rate(pi).ok())
+        .unwrap_or(Prior::PAPER);
+    (Rule::Bayes { prior: 0.5 }, prior)
+}
+
+/// The forward mapper's settings.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ForwardConfig {
+    /// Most coordinate-ascent passes (it stops sooner when a pass flips no cell).
+    pub passes: usize,
+    /// Share ε of readings taken as outliers, uniform over 0–1023.
+    pub outlier: f64,
+}
+
+impl Default for ForwardConfig {
+    fn default() -> Self {
+        ForwardConfig {
+            passes: 20,
+            outlier: 0.02,
+        }
+    }
+}
+
+impl ForwardConfig {
+    /// Checks the settings; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        if self.passes == 0 {
+            return Err(Error::field("passes", "must be >= 1, got 0"));
+        }
+        if !(self.outlier > 0.0 && self.outlier < 1.0) {
+            return Err(Error::field(
+                "outlier",
+                format!("must be in (0, 1), got {}", self.outlier),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// A forward map with how the search went.
+#[derive(Clone, Debug)]
+pub struct ForwardMap {
+    /// P(occupied) of every cell (the conditional posterior; π where no ray reaches).
+    pub map: ProbabilityGrid,
+    /// How many readings see each cell in the final map: some ray of theirs
+    /// reaches it before (or at) its first occupied cell (0: never observed).
+    pub reach: Grid<u32>,
+    /// The objective log p(z | m) + log p(m) at the start map and after
+    /// every pass.
+    pub log_likelihood: Vec<f64>,
+    /// Moves taken in every pass (a cell flipped, or an occupied cell moved
+    /// to a free neighbour).
+    pub moves: Vec<usize>,
+    /// Whether the last pass flipped no cell (a local maximum).
+    pub converged: bool,
+}
+
+impl ForwardMap {
+    /// Per-cell counters as the diagnostics read them: a cell's readings
+    /// are the readings whose rays reach it, all on the side of 1/2 its
+    /// posterior is on.
+    pub fn counters(&self) -> CellCounters {
+        let mut c = CellCounters::new(self.map.data.len());
+        for (i, (&p, &n)) in self.map.data.iter().zip(&self.reach.data).enumerate() {
+            c.record_n(i, p, n);
+        }
+        c
+    }
+}
+
+/// A flip is taken only if it raises the objective by more than this, so
+/// rounding cannot undo it when the objective is summed anew.
+const MIN_GAIN: f64 = 1e-6;
+/// Bound on the output's log-odds.
+const MAX_LOG_ODDS: f64 = 20.0;
+
+/// The reading noise model of [`IrSensors`]' profile on a grid of side `resolution`.
+struct Noise {
+    /// ρ² + g_s² per sensor.
+    rel2: [f64; N_SENSORS],
+    background_mean: f64,
+    /// σ_b² + 1/12 (rounding).
+    floor: f64,
+    outlier: f64,
+}
+
+impl Noise {
+    fn new(sensors: &IrSensors, resolution: f64, outlier: f64) -> Noise {
+        let m = &sensors.model;
+        let rel2 = std::array::from_fn(|s| {
+            let g = resolution * 1000.0 / (12f64.sqrt() * m.decay_mm[s]);
+            m.noise_rel * m.noise_rel + g * g
+        });
+        Noise {
+            rel2,
+            background_mean: m.background_mean,
+            floor: m.background_sd * m.background_sd + 1.0 / 12.0,
+            outlier,
+        }
+    }
+
+    /// log p(z | response) of sensor `s`.
+    fn log_likelihood(&self, s: usize, response: f64, z: u16) -> f64 {
+        let top = f64::from(IR_MAX);
+        let r = response.min(4.0 * top);
+        let mu = r + self.background_mean;
+        let var = self.rel2[s] * r * r + self.floor;
+        let sd = var.sqrt();
+        let p = if z >= IR_MAX {
+            0.5 * libm::erfc((top - 0.5 - mu) / (sd * std::f64::consts::SQRT_2))
+        } else if z == 0 {
+            0.5 * libm::erfc((mu - 0.5) / (sd * std::f64::consts::SQRT_2))
+        } else {
+            let d = f64::from(z) - mu;
+            (-d * d / (2.0 * var)).exp() / (sd * (2.0 * std::f64::consts::PI).sqrt())
+        };
+        ((1.0 - self.outlier) * p + self.outlier / (top + 1.0)).ln()
+    }
+}
+
+/// Checks what a forward map needs before any work: readings, a profile
+/// with a noise model, valid settings and a prior strictly inside (0, 1).
+pub fn check(
+    sensors: &IrSensors,
+    readings: usize,
+    prior: f64,
+    config: &ForwardConfig,
+) -> Result<()> {
+    config.validate()?;
+    if readings == 0 {
+        return Err(Error::invalid(
+            "the forward map needs readings, and the run has none",
+        ));
+    }
+    let m = &sensors.model;
+    if !(m.noise_rel > 0.0 || m.background_sd > 0.0) {
+        return Err(Error::invalid(
+            "the IR profile has no noise model (noise_rel and background_sd are both 0): the forward map needs the spread of a reading",
+        ));
+    }
+    if !(prior > 0.0 && prior < 1.0) {
+        return Err(Error::invalid(format!(
+            "the forward map's prior must be in (0, 1), got {prior}"
+        )));
+    }
+    Ok(())
+}
+
+/// Compressed lists: `items[start[i]..start[i + 1]]` belong to `i`.
+struct Lists {
+    start: Vec<usize>,
+    items: Vec<u32>,
+}
+
+impl Lists {
+    fn of(&self, i: usize) -> &[u32] {
+        &self.items[self.start[i]..self.start[i + 1]]
+    }
+}
+
+/// The search's fixed parts: readings, the forward model, the index.
+struct Problem<'a> {
+    spec: GridSpec,
+    sensors: &'a IrSensors,
+    readings: &'a [Reading],
+    noise: Noise,
+    /// Per sensor, how far its rays see ([`sensing_ranges`]).
+    reach: [f64; N_SENSORS],
+    /// Per cell, the measurements (reading × 8 + sensor) whose rays reach it.
+    index: Lists,
+}
+
+impl Problem<'_> {
+    /// log p(z_k | m) of measurement `k`, the map's cells `flip` flipped.
+    fn log_likelihood(&self, occupied: &[bool], k: usize, flip: &[usize]) -> f64 {
+        let (reading, s) = (&self.readings[k / N_SENSORS], k % N_SENSORS);
+        let range = self.reach[s];
+        let response = self.sensors.mean_response_by(&reading.pose, s, |o, d| {
+            march(&self.spec, o, d, range, |i| {
+                occupied[i] != flip.contains(&i)
+            })
+        });
+        self.noise.log_likelihood(s, response, reading.ir[s])
+    }
+
+    /// How many measurements see each cell in the map `occupied`: a ray
+    /// sees the cells it walks through up to its range, and the one it
+    /// stops at.
+    fn visible(&self, occupied: &[bool]) -> Vec<u32> {
+        let mut count = vec![0u32; self.spec.len()];
+        let mut seen = Vec::new();
+        for k in 0..self.readings.len() * N_SENSORS {
+            let (reading, s) = (&self.readings[k / N_SENSORS], k % N_SENSORS);
+            seen.clear();
+            self.sensors.mean_response_by(&reading.pose, s, |o, d| {
+                walk(&self.spec, o, d, self.reach[s], |cell, _, _| match cell {
+                    Some(i) => {
+                        seen.push(i);
+                        !occupied[i]
+                    }
+                    None => false,
+                });
+                None
+            });
+            seen.sort_unstable();
+            seen.dedup();
+            for &i in &seen {
+                count[i] = count[i].saturating_add(1);
+            }
+        }
+        count
+    }
+
+    /// The measurements whose rays reach any of `cells`, in `out` (sorted).
+    fn measurements_of(&self, cells: &[usize], out: &mut Vec<u32>) {
+        out.clear();
+        for &c in cells {
+            out.extend_from_slice(self.index.of(c));
+        }
+        if cells.len() > 1 {
+            out.sort_unstable();
+            out.dedup();
+        }
+    }
+
+    /// The change of log p(z | m) when the cells `flip` flip, over `ks`
+    /// (the measurements their rays reach), with each one's new
+    /// log-likelihood in `new` (in the order of `ks`).
+    fn gain(
+        &self,
+        occupied: &[bool],
+        current: &[f64],
+        flip: &[usize],
+        ks: &[u32],
+        new: &mut Vec<f64>,
+    ) -> f64 {
+        new.clear();
+        let mut gain = 0.0;
+        for &k in ks {
+            let l = self.log_likelihood(occupied, k as usize, flip);
+            gain += l - current[k as usize];
+            new.push(l);
+        }
+        gain
+    }
+}
+
+/// The search's state: the map, every measurement's log-likelihood, and
+/// the scratch of one move.
+struct Search<'a> {
+    problem: &'a Problem<'a>,
+    occupied: Vec<bool>,
+    current: Vec<f64>,
+    /// ln π − ln(1 − π): what occupying a cell adds to the log prior.
+    prior_odds: f64,
+    ks: Vec<u32>,
+    new: Vec<f64>,
+}
+
+impl Search<'_> {
+    /// Flips the cells `flip` together if that raises the objective by
+    /// more than [`MIN_GAIN`]; returns whether it did.
+    fn try_move(&mut self, flip: &[usize]) -> bool {
+        let prior: f64 = flip
+            .iter()
+            .map(|&c| {
+                if self.occupied[c] {
+                    -self.prior_odds
+                } else {
+                    self.prior_odds
+                }
+            })
+            .sum();
+        self.problem.measurements_of(flip, &mut self.ks);
+        let data = self
+            .problem
+            .gain(&self.occupied, &self.current, flip, &self.ks, &mut self.new);
+        if prior + data <= MIN_GAIN {
+            return false;
+        }
+        for &c in flip {
+            self.occupied[c] = !self.occupied[c];
+        }
+        for (&k, &l) in self.ks.iter().zip(&self.new) {
+            self.current[k as usize] = l;
+        }
+        true
+    }
+
+    /// The objective log p(z | m) + log p(m) (up to the constant N·ln(1 − π)).
+    fn objective(&self) -> f64 {
+        let data: f64 = self.current.iter().sum();
+        let on = self.occupied.iter().filter(|&&o| o).count() as f64;
+        data + on * self.prior_odds
+    }
+}
+
+/// Longest run of a wall piece moved at once, cells.
+const MAX_PIECE: usize = 8;
+
+/// The move of the straight run of occupied cells that starts at `c`
+/// along `along` (2 to [`MAX_PIECE`] cells, `c` its first) by one cell
+/// `across`, into free reached cells: the cells to flip in `out`, or
+/// false if there is no such run.
+fn run_across(
+    spec: GridSpec,
+    search: &Search<'_>,
+    index: &Lists,
+    c: usize,
+    across: (isize, isize),
+    along: (isize, isize),
+    out: &mut Vec<usize>,
+) -> bool {
+    out.clear();
+    let occupied = &search.occupied;
+    let (col, row) = spec.col_row(c);
+    let before = spec.offset(col, row, -along.0, -along.1);
+    if !occupied[c] || before.is_some_and(|b| occupied[b]) {
+        return false;
+    }
+    let mut cell = Some(c);
+    while let Some(i) = cell.filter(|&i| occupied[i] && out.len() < 2 * MAX_PIECE) {
+        let (ic, ir) = spec.col_row(i);
+        match spec.offset(ic, ir, across.0, across.1) {
+            Some(to) if !occupied[to] && !index.of(to).is_empty() => out.extend([i, to]),
+            _ => break,
+        }
+        cell = spec.offset(ic, ir, along.0, along.1);
+    }
+    out.len() >= 4
+}
+
+/// Each sensor's sensing range: the farthest distance (m) at which a white
+/// wall straight ahead still raises the mean reading by the noise floor
+/// (the background's sd and rounding, at least one count). A cell farther
+/// along a ray changes no reading measurably, so the readings do not
+/// constrain it.
+pub fn sensing_ranges(sensors: &IrSensors) -> [f64; N_SENSORS] {
+    let m = &sensors.model;
+    let floor = (m.background_sd * m.background_sd + 1.0 / 12.0)
+        .sqrt()
+        .max(1.0);
+    let steps = 400;
+    std::array::from_fn(|s| {
+        (0..=steps)
+            .rev()
+            .map(|i| m.max_range_m * i as f64 / steps as f64)
+            .find(|&d| sensors.wall_curve(s, d, 0.0) - m.background_mean >= floor)
+            .unwrap_or(0.0)
+    })
+}
+
+/// Builds the cell → measurements index: every cell a fan ray of a
+/// measurement walks through up to the sensors' range, whatever the map.
+/// Its size is checked against the memory limit before it is allocated.
+fn build_index(
+    spec: GridSpec,
+    sensors: &IrSensors,
+    readings: &[Reading],
+    reach: &[f64; N_SENSORS],
+) -> Result<Lists> {
+    let measurements = readings.len() * N_SENSORS;
+    let range = reach.iter().fold(0.0f64, |a, &b| a.max(b));
+    let per_ray = (range / spec.resolution * std::f64::consts::SQRT_2).ceil() as u64 + 2;
+    let bound = Size::product(&[measurements as u64, sensors.model.rays as u64, per_ray, 8]);
+    limits::current().check(
+        Quantity::MemoryBytes,
+        &format!("the forward map's index ({measurements} readings)"),
+        bound,
+    )?;
+    if measurements > u32::MAX as usize {
+        return Err(Error::invalid(format!(
+            "the forward map takes at most {} readings, got {measurements}",
+            u32::MAX
+        )));
+    }
+    let cells_of = |k: usize, out: &mut Vec<u32>| {
+        out.clear();
+        let (reading, s) = (&readings[k / N_SENSORS], k % N_SENSORS);
+        sensors.mean_response_by(&reading.pose, s, |o, d| {
+            walk(&spec, o, d, reach[s], |cell, _, _| {
+                if let Some(i) = cell {
+                    out.push(i as u32);
+                }
+                true
+            });
+            None
+        });
+        out.sort_unstable();
+        out.dedup();
+    };
+    // Measurement → cells, then transposed to cell → measurements.
+    let mut by_measurement = Lists {
+        start: Vec::with_capacity(measurements + 1),
+        items: Vec::new(),
+    };
+    by_measurement.start.push(0);
+    let mut cells = Vec::new();
+    for k in 0..measurements {
+        cells_of(k, &mut cells);
+        by_measurement.items.extend_from_slice(&cells);
+        by_measurement.start.push(by_measurement.items.len());
+    }
+    let mut count = vec![0usize; spec.len() + 1];
+    for &c in &by_measurement.items {
+        count[c as usize + 1] += 1;
+    }
+    for i in 0..spec.len() {
+        count[i + 1] += count[i];
+    }
+    let mut fill = count.clone();
+    let mut items = vec![0u32; by_measurement.items.len()];
+    for k in 0..measurements {
+        for &c in by_measurement.of(k) {
+            items[fill[c as usize]] = k as u32;
+            fill[c as usize] += 1;
+        }
+    }
+    Ok(Lists {
+        start: count,
+        items,
+    })
+}
+
+/// The forward map of `readings` on `spec`, searched from `start` (the
+/// corrected inverse map thresholded at 1/2), with occupancy prior
+/// `prior`. After the start and every pass `visit` gets the pass number
+/// (0 for the start) and the objective. Deterministic: cells are visited
+/// in index order, and the parallel parts only read.
+pub fn forward_map(
+    spec: GridSpec,
+    sensors: &IrSensors,
+    readings: &[Reading],
+    start: &[bool],
+    prior: f64,
+    config: &ForwardConfig,
+    mut visit: impl FnMut(usize, f64),
+) -> Result<ForwardMap> {
+    check(sensors, readings.len(), prior, config)?;
+    if start.len() != spec.len() {
+        return Err(Error::invalid(format!(
+            "the forward map's start map has {} cells, the grid {}",
+            start.len(),
+            spec.len()
+        )));
+    }
+    let reach = sensing_ranges(sensors);
+    let problem = Problem {
+        spec,
+        sensors,
+        readings,
+        noise: Noise::new(sensors, spec.resolution, config.outlier),
+        reach,
+        index: build_index(spec, sensors, readings, &reach)?,
+    };
+    // A cell no ray reaches is not the forward map's to hold occupied.
+    let occupied: Vec<bool> = (0..spec.len())
+        .map(|c| start[c] && !problem.index.of(c).is_empty())
+        .collect();
+    let current: Vec<f64> = (0..readings.len() * N_SENSORS)
+        .into_par_iter()
+        .map(|k| problem.log_likelihood(&occupied, k, &[]))
+        .collect();
+    let prior_odds = prior.ln() - (1.0 - prior).ln();
+    let mut search = Search {
+        problem: &problem,
+        occupied,
+        current,
+        prior_odds,
+        ks: Vec::new(),
+        new: Vec::new(),
+    };
+    let reached: Vec<usize> = (0..spec.len())
+        .filter(|&c| !problem.index.of(c).is_empty())
+        .collect();
+    let mut log_likelihood = vec![search.objective()];
+    visit(0, log_likelihood[0]);
+    let mut moves = Vec::new();
+    for pass in 1..=config.passes {
+        let mut moved = 0;
+        // Every reached cell flipped alone (in index order, then back), …
+        let order: Box<dyn Iterator<Item = &usize>> = if pass % 2 == 1 {
+            Box::new(reached.iter())
+        } else {
+            Box::new(reached.iter().rev())
+        };
+        for &c in order {
+            moved += usize::from(search.try_move(&[c]));
+        }
+        // … then every pair of 4-neighbours: moved (one occupied, one free:
+        // a wall placed a cell off), or flipped together (a wall piece
+        // that one cell alone does not explain). Both are local maxima
+        // of single flips.
+        for &c in &reached {
+            let (col, row) = spec.col_row(c);
+            for (dc, dr) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                let Some(n) = spec.offset(col, row, dc, dr) else {
+                    continue;
+                };
+                let same = search.occupied[n] == search.occupied[c];
+                // A pair flipped together is tried once, from its lower cell.
+                if problem.index.of(n).is_empty() || (same && n < c) {
+                    continue;
+                }
+                moved += usize::from(search.try_move(&[c, n]));
+            }
+        }
+        // … then every straight run of occupied cells (a wall piece) moved
+        // a cell across itself: a whole piece placed a cell off is a local
+        // maximum of moves of one cell.
+        let mut piece = Vec::new();
+        for &c in &reached {
+            for (d, p) in [
+                ((1, 0), (0, 1)),
+                ((-1, 0), (0, 1)),
+                ((0, 1), (1, 0)),
+                ((0, -1), (1, 0)),
+            ] {
+                if run_across(spec, &search, &problem.index, c, d, p, &mut piece) {
+                    moved += usize::from(search.try_move(&piece));
+                }
+            }
+        }
+        moves.push(moved);
+        log_likelihood.push(search.objective());
+        visit(pass, log_likelihood[pass]);
+        if moved == 0 {
+            break;
+        }
+    }
+    let converged = moves.last() == Some(&0);
+    // The conditional posterior of every reached cell at the final map.
+    let (occupied, current) = (&search.occupied, &search.current);
+    let posterior: Vec<(usize, f64)> = reached
+        .par_iter()
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(ks, new), &c| {
+                problem.measurements_of(&[c], ks);
+                // gain = log p(z | m with c flipped) − log p(z | m)
+                let gain = problem.gain(occupied, current, &[c], ks, new);
+                let odds = if occupied[c] { -gain } else { gain } + prior_odds;
+                let odds = odds.clamp(-MAX_LOG_ODDS, MAX_LOG_ODDS);
+                (c, 1.0 / (1.0 + (-odds).exp()))
+            },
+        )
+        .collect();
+    // Observed: seen by some ray of some reading in the final map (up to
+    // and with the cell it stops at). A cell behind the first hit of every
+    // ray is not constrained by the readings and holds the prior.
+    let reach = problem.visible(occupied);
+    let mut data = vec![prior; spec.len()];
+    for (c, p) in posterior {
+        if reach[c] > 0 {
+            data[c] = p;
+        }
+    }
+    Ok(ForwardMap {
+        map: Grid { spec, data },
+        reach: Grid { spec, data: reach },
+        log_likelihood,
+        moves,
+        converged,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::arena::{Arena, Raster};
+    use crate::world::geometry::Vec2;
+
+    /// A 0.3 m × 0.25 m raster room at 5 mm with a wall around it and a
+    /// block inside, on the grid the map is made on.
+    fn room() -> (Arena, Vec<bool>) {
+        let spec = GridSpec {
+            width: 60,
+            height: 50,
+            resolution: 0.005,
+            origin: Vec2::new(0.0, 0.0),
+        };
+        let occupied: Vec<bool> = (0..spec.len())
+            .map(|i| {
+                let (c, r) = spec.col_row(i);
+                let border = c < 2 || r < 2 || c >= 58 || r >= 48;
+                let block = (26..34).contains(&c) && (20..30).contains(&r);
+                border || block
+            })
+            .collect();
+        let grid = Grid {
+            spec,
+            data: occupied.clone(),
+        };
+        let arena = Arena::new(
+            "room".into(),
+            [0.3, 0.25],
+            Vec::new(),
+            Some(Raster { grid }),
+        );
+        (arena, occupied)
+    }
+
+    /// Noise-free readings at the true pose from a lattice of free poses, 8 headings each.
+    fn readings(arena: &Arena, sensors: &IrSensors) -> Vec<Reading> {
+        let mut out = Vec::new();
+        for i in 0..9 {
+            for j in 0..8 {
+                let p = Vec2::new(0.045 + 0.026 * i as f64, 0.045 + 0.023 * j as f64);
+                if arena.clearance(p) < 0.035 {
+                    continue;
+                }
+                for h in 0..8 {
+                    let pose = Pose::new(p.x, p.y, h as f64 * std::f64::consts::FRAC_PI_4);
+                    let ir = sensors.read::<rand_chacha::ChaCha8Rng>(arena, &pose, None);
+                    out.push(Reading { pose, ir });
+                }
+            }
+        }
+        out
+    }
+
+    fn spec_of(arena: &Arena) -> GridSpec {
+        arena.raster.as_ref().unwrap().grid.spec
+    }
+
+    /// The true wall cells the readings constrain: at the true map,
+    /// freeing one lowers the readings' log-likelihood by more than 5
+    /// nats beyond what the prior's odds make up.
+    fn constrained(problem: &Problem<'_>, truth: &[bool], prior: f64) -> Vec<usize> {
+        let at_truth: Vec<f64> = (0..problem.readings.len() * N_SENSORS)
+            .map(|k| problem.log_likelihood(truth, k, &[]))
+            .collect();
+        let odds = (prior / (1.0 - prior)).ln();
+        let (mut ks, mut new) = (Vec::new(), Vec::new());
+        (0..truth.len())
+            .filter(|&c| truth[c])
+            .filter(|&c| {
+                problem.measurements_of(&[c], &mut ks);
+                -problem.gain(truth, &at_truth, &[c], &ks, &mut new) > 5.0 - odds
+            })
+            .collect()
+    }
+
+    #[test]
+    fn keeps_every_constrained_wall_cell_and_the_objective_never_falls() {
+        let (arena, truth) = room();
+        let sensors = IrSensors::default();
+        let rs = readings(&arena, &sensors);
+        assert!(rs.len() > 100, "{}", rs.len());
+        let spec = spec_of(&arena);
+        let config = ForwardConfig::default();
+        let reach = sensing_ranges(&sensors);
+        let problem = Problem {
+            spec,
+            sensors: &sensors,
+            readings: &rs,
+            noise: Noise::new(&sensors, spec.resolution, config.outlier),
+            reach,
+            index: build_index(spec, &sensors, &rs, &reach).unwrap(),
+        };
+        // Walls thickened by a cell toward the free space, as an inverse
+        // model draws them.
+        let thick: Vec<bool> = (0..spec.len())
+            .map(|i| {
+                let (c, r) = spec.col_row(i);
+                [(0, 0), (1, 0), (-1, 0), (0, 1), (0, -1)]
+                    .iter()
+                    .any(|&(dc, dr)| spec.offset(c, r, dc, dr).is_some_and(|j| truth[j]))
+            })
+            .collect();
+        for prior in [0.5, 0.2] {
+            let walls = constrained(&problem, &truth, prior);
+            assert!(walls.len() > 30, "{}", walls.len());
+            // Noise-free readings at the true pose: under a flat prior the
+            // truth renders every reading to within rounding, so a search
+            // from it keeps every constrained wall (a prior of 0.2 may
+            // trade a wall cell for the prior).
+            let mut seen = Vec::new();
+            let f = forward_map(spec, &sensors, &rs, &truth, prior, &config, |pass, ll| {
+                seen.push((pass, ll))
+            })
+            .unwrap();
+            assert_eq!(seen.len(), f.log_likelihood.len());
+            let lost: Vec<_> = walls.iter().filter(|&&c| f.map.data[c] <= 0.5).collect();
+            if prior == 0.5 {
+                assert!(lost.is_empty(), "lost {lost:?} of {}", walls.len());
+            }
+            assert!(
+                lost.len() * 10 <= walls.len(),
+                "prior {prior}: lost {lost:?}"
+            );
+            // From the thick walls the objective rises pass by pass and
+            // most of the thickening goes.
+            let g = forward_map(spec, &sensors, &rs, &thick, prior, &config, |_, _| {}).unwrap();
+            for w in g.log_likelihood.windows(2) {
+                assert!(w[1] >= w[0], "objective fell: {:?}", g.log_likelihood);
+            }
+            assert!(g.moves[0] > 0 && g.log_likelihood.last() > g.log_likelihood.first());
+            let extra = |occupied: &dyn Fn(usize) -> bool| {
+                (0..spec.len())
+                    .filter(|&c| !truth[c] && g.reach.data[c] > 0 && occupied(c))
+                    .count()
+            };
+            let (before, after) = (extra(&|c| thick[c]), extra(&|c| g.map.data[c] > 0.5));
+            assert!(
+                4 * after < before,
+                "prior {prior}: {before} → {after} cells too many"
+            );
+            // Cells no ray reaches hold the prior and are unobserved.
+            let far = (0..spec.len()).find(|&c| g.reach.data[c] == 0).unwrap();
+            assert_eq!(g.map.data[far], prior);
+        }
+    }
+
+    #[test]
+    fn the_sensing_range_is_where_a_wall_fades_into_the_noise() {
+        let sensors = IrSensors::default();
+        let m = &sensors.model;
+        for (s, &r) in sensing_ranges(&sensors).iter().enumerate() {
+            let floor = (m.background_sd.powi(2) + 1.0 / 12.0).sqrt().max(1.0);
+            let rise = |d: f64| sensors.wall_curve(s, d, 0.0) - m.background_mean;
+            assert!(
+                rise(r) >= floor && rise(r + 0.001) < floor,
+                "sensor {s}: {r}"
+            );
+            // the published fall-off: under 60 counts beyond 35–45 mm
+            assert!((0.035..m.max_range_m).contains(&r), "sensor {s}: {r}");
+        }
+    }
+
+    #[test]
+    fn is_deterministic_and_refuses_bad_input() {
+        let (arena, _) = room();
+        let sensors = IrSensors::default();
+        let rs = readings(&arena, &sensors);
+        let spec = spec_of(&arena);
+        let start = vec![false; spec.len()];
+        let config = ForwardConfig::default();
+        let run = || forward_map(spec, &sensors, &rs, &start, 0.3, &config, |_, _| {}).unwrap();
+        let (a, b) = (run(), run());
+        assert_eq!(a.map.data, b.map.data);
+        assert_eq!(a.log_likelihood, b.log_likelihood);
+        let err = |r: Result<ForwardMap>| r.unwrap_err().to_string();
+        let e = err(forward_map(
+            spec,
+            &sensors,
+            &[],
+            &start,
+            0.3,
+            &config,
+            |_, _| {},
+        ));
+        assert!(e.contains("no") && e.contains("readings"), "{e}");
+        let mut quiet = sensors.model.clone();
+        quiet.noise_rel = 0.0;
+        quiet.background_sd = 0.0;
+        let e = err(forward_map(
+            spec,
+            &IrSensors::new(quiet),
+            &rs,
+            &start,
+            0.3,
+            &config,
+            |_, _| {},
+        ));
+        assert!(e.contains("noise model"), "{e}");
+        let none = ForwardConfig {
+            passes: 0,
+            ..config
+        };
+        let e = err(forward_map(
+            spec,
+            &sensors,
+            &rs,
+            &start,
+            0.3,
+            &none,
+            |_, _| {},
+        ));
+        assert!(e.contains("passes") && e.contains(">= 1"), "{e}");
+        for p in [0.0, 1.0, f64::NAN] {
+            let e = err(forward_map(
+                spec,
+                &sensors,
+                &rs,
+                &start,
+                p,
+                &config,
+                |_, _| {},
+            ));
+            assert!(e.contains("prior"), "{e}");
+        }
+        let e = err(forward_map(
+            spec,
+            &sensors,
+            &rs,
+            &start[1..],
+            0.3,
+            &config,
+            |_, _| {},
+        ));
+        assert!(e.contains("start map"), "{e}");
+    }
+}
