@@ -19,10 +19,14 @@
 //!   of readings are outliers, uniform over 0–1023 (pose error, reflectance
 //!   and shapes the grid cannot hold).
 //! - **The objective** is log p(z | m) + log p(m), summed over every
-//!   reading of every sensor. Coordinate ascent maximises it: a pass visits
-//!   every cell some reading's rays reach, in index order, and flips it if
-//!   that raises the objective; an index from each cell to those readings
-//!   makes a flip re-evaluate only them. The objective never falls.
+//!   reading of every sensor (reported up to the constant N·ln(1 − π)).
+//!   Coordinate ascent maximises it from the corrected inverse map: a pass
+//!   tries every cell some reading's rays reach flipped alone (in index
+//!   order, alternating direction), every pair of 4-neighbours moved or
+//!   flipped together, and every straight run of occupied cells moved a
+//!   cell across itself, and takes a move if it raises the objective. An
+//!   index from each cell to the readings whose rays reach it makes a move
+//!   re-evaluate only those. The objective never falls.
 //! - **The output** is each observed cell's conditional posterior
 //!   P(m_c = 1 | m_−c, z) at the final map, its log-odds bounded to ±20.
 //!   A cell is observed if some ray sees it in the final map (reaches it
