@@ -134,13 +134,8 @@ fn split_at_calibrations(path: &[Pose], every: usize) -> Vec<Vec<Vec2>> {
 /// The readings of a recorded run, in file order.
 fn recorded_readings(path: &std::path::Path, arena: &Arena) -> Result<Vec<Reading>> {
     let text = crate::support::io::read_string(path)?;
+    // A file without data rows is refused there.
     let samples = crate::data::import::parse_readings(path, &text, arena)?;
-    if samples.is_empty() {
-        return Err(Error::format(
-            path,
-            "no readings (expected rows of x,y,theta_deg,ir0..ir7 after the header)",
-        ));
-    }
     Ok(samples
         .iter()
         .map(|s| Reading {
@@ -193,7 +188,7 @@ pub fn run(a: &MapArgs) -> Result<()> {
     let iterations = recorded.as_ref().map_or(config.iterations, Vec::len);
     let sensors = IrSensors::new(profile);
     if method == Method::Forward {
-        forward::check(&sensors, iterations, 0.5, &config.forward)
+        forward::check_setup(&sensors, &config.forward)
             .map_err(|e| Error::invalid(format!("--fusion forward: {}", e.for_flags(&FLAGS))))?;
     }
     // Fusion is online (no local map is kept), but both paths, the

@@ -281,7 +281,7 @@ impl Plan {
         };
         let sensors = IrSensors::new(settings.map.profile()?);
         if settings.rules.contains(&Method::Forward) {
-            crate::mapping::forward::check(&sensors, 1, 0.5, &settings.map.forward)
+            crate::mapping::forward::check_setup(&sensors, &settings.map.forward)
                 .map_err(|e| Error::field("rules", format!("`forward`: {e}")))?;
         }
         Ok(Plan {
@@ -477,9 +477,10 @@ struct Layout {
     fused: Vec<(Rule, Prior)>,
     /// Per scheme, the layer of an inverse method (`None`: the forward map).
     layer: Vec<Option<usize>>,
-    /// The layer the forward map starts from: Bayes under the model's base
-    /// rate (the corrected inverse map), or under 1/2 without one.
-    start: usize,
+    /// The layer the forward map starts from, if a scheme is the forward
+    /// map: Bayes under the model's base rate (the corrected inverse map),
+    /// or under 1/2 without one.
+    start: Option<usize>,
 }
 
 impl Layout {
@@ -494,24 +495,19 @@ impl Layout {
                 })
             })
             .collect();
-        let first = crate::mapping::forward::start_scheme(base_rate);
-        let start = match fused.iter().position(|f| *f == first) {
-            Some(j) => j,
-            None if schemes.iter().any(|(m, _, _)| *m == Method::Forward) => {
+        let forward = schemes.iter().any(|(m, _, _)| *m == Method::Forward);
+        let start = forward.then(|| {
+            let first = crate::mapping::forward::start_scheme(base_rate);
+            fused.iter().position(|f| *f == first).unwrap_or_else(|| {
                 fused.push(first);
                 fused.len() - 1
-            }
-            None => 0,
-        };
+            })
+        });
         Layout {
             fused,
             layer,
             start,
         }
-    }
-
-    fn forward(&self) -> bool {
-        self.layer.iter().any(Option::is_none)
     }
 }
 
@@ -564,7 +560,7 @@ fn run_unit<M: InverseModel>(
         &layout.fused,
         Record {
             path: keep && unit.index == 0,
-            readings: layout.forward(),
+            readings: layout.start.is_some(),
         },
         |it, fusion, readings| {
             progress.advance(1);
@@ -626,9 +622,13 @@ impl Fused<'_> {
             };
             return Ok((map, std::borrow::Cow::Borrowed(self.fusion.counters())));
         }
+        let start = self
+            .layout
+            .start
+            .expect("a forward scheme has a start layer");
         let start: Vec<bool> = self
             .fusion
-            .probabilities(self.layout.start)
+            .probabilities(start)
             .iter()
             .map(|&p| p > 0.5)
             .collect();
@@ -664,10 +664,21 @@ fn checkpoint_rows(
     } else {
         Vec::new()
     };
+    let unknown_of =
+        |c: &CellCounters| -> Vec<bool> { (0..c.len()).map(|i| !c.observed(i)).collect() };
+    // The inverse methods share the fusion's counters, so their unknown cells too.
+    let shared_unknown = unknown_of(fused.fusion.counters());
     for (k, (method, p, prior)) in schemes.iter().enumerate() {
         let (map, counts) = fused.map(plan, k, p)?;
+        let own_unknown;
+        let unknown = match &counts {
+            std::borrow::Cow::Borrowed(_) => &shared_unknown,
+            std::borrow::Cow::Owned(c) => {
+                own_unknown = unknown_of(c);
+                &own_unknown
+            }
+        };
         let counts = counts.as_ref();
-        let unknown: Vec<bool> = (0..counts.len()).map(|i| !counts.observed(i)).collect();
         let scores = score_map(&map, &plan.ideal)?;
         let mut kept_routes = Vec::new();
         let mut route_cells = Vec::new();
@@ -694,7 +705,7 @@ fn checkpoint_rows(
                 Some(f) => format!("pairs.file {}", f.display()),
                 None => "the start/goal pairs".to_string(),
             };
-            let routes = plan_routes(&map, &unknown, &plan.pairs, planner, &source)?;
+            let routes = plan_routes(&map, unknown, &plan.pairs, planner, &source)?;
             let found: Vec<Vec<(usize, usize)>> = routes.iter().flatten().cloned().collect();
             let totals = route_totals(&found, &plan.dist);
             let d = diagnose(&map, &plan.ideal, counts, &found)?;

@@ -41,6 +41,21 @@ pub struct RunStats {
     pub mean_pose_error_m: f64,
 }
 
+/// The local map of the reading `ir` at `pose`: the cells of `spec` within
+/// the model's radius (flat indices into `cells`, robot-frame centres into
+/// `local`) and their P(occupied), bounded ([`crate::fusion::bound`]).
+pub fn local_map<M: InverseModel>(
+    spec: &GridSpec,
+    model: &M,
+    pose: &Pose,
+    ir: &IrReading,
+    cells: &mut Vec<usize>,
+    local: &mut Vec<crate::world::geometry::Vec2>,
+) -> Vec<f64> {
+    cells_in_reach(spec, pose, model.radius_m(), cells, local);
+    crate::fusion::bound_readings(model.predict(ir, local))
+}
+
 /// The loop of Fig. 17 up to the local map: runs the robot in `arena` for
 /// `config.iterations` sensing iterations (frontier exploration may stop
 /// sooner), turns every reading into a local map with `model` (one batched
@@ -95,8 +110,7 @@ pub fn explore<M: InverseModel>(
             PoseSource::Truth => step.true_pose,
         };
         err_sum += (pose.position() - step.true_pose.position()).norm();
-        cells_in_reach(&spec, &pose, radius, &mut cells, &mut local);
-        let p = crate::fusion::bound_readings(model.predict(&step.ir, &local));
+        let p = local_map(&spec, model, &pose, &step.ir, &mut cells, &mut local);
         if let Some(f) = frontier.as_mut() {
             f.observe(&cells, &p);
         }

@@ -176,30 +176,15 @@ impl Noise {
     }
 }
 
-/// Checks what a forward map needs before any work: readings, a profile
-/// with a noise model, valid settings and a prior strictly inside (0, 1).
-pub fn check(
-    sensors: &IrSensors,
-    readings: usize,
-    prior: f64,
-    config: &ForwardConfig,
-) -> Result<()> {
+/// Checks what a forward map needs whatever its run, before any work:
+/// valid settings and a profile with a noise model.
+pub fn check_setup(sensors: &IrSensors, config: &ForwardConfig) -> Result<()> {
     config.validate()?;
-    if readings == 0 {
-        return Err(Error::invalid(
-            "the forward map needs readings, and the run has none",
-        ));
-    }
     let m = &sensors.model;
     if !(m.noise_rel > 0.0 || m.background_sd > 0.0) {
         return Err(Error::invalid(
             "the IR profile has no noise model (noise_rel and background_sd are both 0): the forward map needs the spread of a reading",
         ));
-    }
-    if !(prior > 0.0 && prior < 1.0) {
-        return Err(Error::invalid(format!(
-            "the forward map's prior must be in (0, 1), got {prior}"
-        )));
     }
     Ok(())
 }
@@ -248,22 +233,18 @@ impl Problem<'_> {
         let mut count = vec![0u32; self.spec.len()];
         let mut seen = Vec::new();
         for k in 0..self.readings.len() * N_SENSORS {
-            let (reading, s) = (&self.readings[k / N_SENSORS], k % N_SENSORS);
-            seen.clear();
-            self.sensors.mean_response_by(&reading.pose, s, |o, d| {
-                walk(&self.spec, o, d, self.reach[s], |cell, _, _| match cell {
-                    Some(i) => {
-                        seen.push(i);
-                        !occupied[i]
-                    }
-                    None => false,
-                });
-                None
-            });
-            seen.sort_unstable();
-            seen.dedup();
+            let blocks = |i: usize| occupied[i];
+            ray_cells(
+                self.spec,
+                self.sensors,
+                self.readings,
+                &self.reach,
+                k,
+                blocks,
+                &mut seen,
+            );
             for &i in &seen {
-                count[i] = count[i].saturating_add(1);
+                count[i as usize] = count[i as usize].saturating_add(1);
             }
         }
         count
@@ -408,6 +389,34 @@ pub fn sensing_ranges(sensors: &IrSensors) -> [f64; N_SENSORS] {
     })
 }
 
+/// The cells the fan rays of measurement `k` (reading × 8 + sensor) walk
+/// through up to the sensor's range `reach`, each ray stopping after the
+/// first cell for which `blocks` holds, into `out` (sorted, each once).
+fn ray_cells(
+    spec: GridSpec,
+    sensors: &IrSensors,
+    readings: &[Reading],
+    reach: &[f64; N_SENSORS],
+    k: usize,
+    blocks: impl Fn(usize) -> bool,
+    out: &mut Vec<u32>,
+) {
+    out.clear();
+    let (reading, s) = (&readings[k / N_SENSORS], k % N_SENSORS);
+    sensors.mean_response_by(&reading.pose, s, |o, d| {
+        walk(&spec, o, d, reach[s], |cell, _, _| match cell {
+            Some(i) => {
+                out.push(i as u32);
+                !blocks(i)
+            }
+            None => false,
+        });
+        None
+    });
+    out.sort_unstable();
+    out.dedup();
+}
+
 /// Builds the cell → measurements index: every cell a fan ray of a
 /// measurement walks through up to the sensors' range, whatever the map.
 /// Its size is checked against the memory limit before it is allocated.
@@ -432,21 +441,6 @@ fn build_index(
             u32::MAX
         )));
     }
-    let cells_of = |k: usize, out: &mut Vec<u32>| {
-        out.clear();
-        let (reading, s) = (&readings[k / N_SENSORS], k % N_SENSORS);
-        sensors.mean_response_by(&reading.pose, s, |o, d| {
-            walk(&spec, o, d, reach[s], |cell, _, _| {
-                if let Some(i) = cell {
-                    out.push(i as u32);
-                }
-                true
-            });
-            None
-        });
-        out.sort_unstable();
-        out.dedup();
-    };
     // Measurement → cells, then transposed to cell → measurements.
     let mut by_measurement = Lists {
         start: Vec::with_capacity(measurements + 1),
@@ -455,7 +449,7 @@ fn build_index(
     by_measurement.start.push(0);
     let mut cells = Vec::new();
     for k in 0..measurements {
-        cells_of(k, &mut cells);
+        ray_cells(spec, sensors, readings, reach, k, |_| false, &mut cells);
         by_measurement.items.extend_from_slice(&cells);
         by_measurement.start.push(by_measurement.items.len());
     }
@@ -494,7 +488,17 @@ pub fn forward_map(
     config: &ForwardConfig,
     mut visit: impl FnMut(usize, f64),
 ) -> Result<ForwardMap> {
-    check(sensors, readings.len(), prior, config)?;
+    check_setup(sensors, config)?;
+    if readings.is_empty() {
+        return Err(Error::invalid(
+            "the forward map needs readings, and the run has none",
+        ));
+    }
+    if !(prior > 0.0 && prior < 1.0) {
+        return Err(Error::invalid(format!(
+            "the forward map's prior must be in (0, 1), got {prior}"
+        )));
+    }
     if start.len() != spec.len() {
         return Err(Error::invalid(format!(
             "the forward map's start map has {} cells, the grid {}",

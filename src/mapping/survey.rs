@@ -131,13 +131,11 @@ pub fn survey_recorded<M: InverseModel>(
     schemes: &[(Rule, Prior)],
     mut visit: impl FnMut(usize, &OnlineFusion),
 ) -> Result<OnlineSurvey> {
-    let radius = model.radius_m();
-    super::reach::check_local_size(config, radius)?;
+    super::reach::check_local_size(config, model.radius_m())?;
     let mut fusion = OnlineFusion::new(schemes, spec.len(), config.clamp);
     let (mut cells, mut local, mut fused_cells) = (Vec::new(), Vec::new(), 0u64);
     for (i, r) in readings.iter().enumerate() {
-        super::reach::cells_in_reach(&spec, &r.pose, radius, &mut cells, &mut local);
-        let p = crate::fusion::bound_readings(model.predict(&r.ir, &local));
+        let p = super::explore::local_map(&spec, model, &r.pose, &r.ir, &mut cells, &mut local);
         fusion.update(&cells, &p);
         fused_cells += cells.len() as u64;
         visit(i + 1, &fusion);
