@@ -24,9 +24,16 @@
 //!   tries every cell some reading's rays reach flipped alone (in index
 //!   order, alternating direction), every pair of 4-neighbours moved or
 //!   flipped together, and every straight run of occupied cells moved a
-//!   cell across itself, and takes a move if it raises the objective. An
-//!   index from each cell to the readings whose rays reach it makes a move
-//!   re-evaluate only those. The objective never falls.
+//!   cell across itself, and takes a move if it raises the objective.
+//!   A move that lowers it by less than 20 nats is tried with a *repair*:
+//!   made tentatively, then each wall-edge cell beside it flipped alone if
+//!   that helps, the whole kept only if the objective rose (a wall face
+//!   with a hole behind a stray cell: neither part alone helps). An index
+//!   from each cell to the readings whose rays reach it makes a move
+//!   re-evaluate only those. After the first pass a move is tried only if
+//!   the map changed along some ray of its readings since it was last
+//!   tried; a pass that takes no move is followed by one that tries every
+//!   move, and only that one ends the search. The objective never falls.
 //! - **The output** is each observed cell's conditional posterior
 //!   P(m_c = 1 | m_−c, z) at the final map, its log-odds bounded to ±20.
 //!   A cell is observed if some ray sees it in the final map (reaches it
@@ -106,10 +113,10 @@ pub struct ForwardMap {
     /// The objective log p(z | m) + log p(m) at the start map and after
     /// every pass.
     pub log_likelihood: Vec<f64>,
-    /// Moves taken in every pass (a cell flipped, or an occupied cell moved
-    /// to a free neighbour).
+    /// Moves taken in every pass (a cell, pair or run flipped, with its
+    /// repair if it had one).
     pub moves: Vec<usize>,
-    /// Whether the last pass flipped no cell (a local maximum).
+    /// Whether the last pass tried every move and took none (a local maximum).
     pub converged: bool,
 }
 
@@ -265,7 +272,7 @@ impl Problem<'_> {
     /// The change of log p(z | m) when the cells `flip` flip, over `ks`
     /// (the measurements their rays reach), with each one's new
     /// log-likelihood in `new` (in the order of `ks`).
-    fn gain(
+    fn data_gain(
         &self,
         occupied: &[bool],
         current: &[f64],
@@ -292,14 +299,30 @@ struct Search<'a> {
     current: Vec<f64>,
     /// ln π − ln(1 − π): what occupying a cell adds to the log prior.
     prior_odds: f64,
+    /// Per measurement, the pass that last changed the map along its rays.
+    changed: Vec<u32>,
+    /// The pass under way.
+    pass: u32,
     ks: Vec<u32>,
     new: Vec<f64>,
+    /// A tentative move's record, to take it back.
+    undo: Undo,
+    /// The cells a tentative move's repair looks at.
+    around: Vec<usize>,
+}
+
+/// What a tentative move changed: the cells flipped, and each changed
+/// measurement with its log-likelihood before.
+#[derive(Default)]
+struct Undo {
+    cells: Vec<usize>,
+    measurements: Vec<(u32, f64)>,
 }
 
 impl Search<'_> {
-    /// Flips the cells `flip` together if that raises the objective by
-    /// more than [`MIN_GAIN`]; returns whether it did.
-    fn try_move(&mut self, flip: &[usize]) -> bool {
+    /// The objective's change if the cells `flip` flip together, leaving
+    /// their measurements in `ks` and each one's new log-likelihood in `new`.
+    fn gain(&mut self, flip: &[usize]) -> f64 {
         let prior: f64 = flip
             .iter()
             .map(|&c| {
@@ -311,19 +334,180 @@ impl Search<'_> {
             })
             .sum();
         self.problem.measurements_of(flip, &mut self.ks);
-        let data = self
-            .problem
-            .gain(&self.occupied, &self.current, flip, &self.ks, &mut self.new);
-        if prior + data <= MIN_GAIN {
-            return false;
-        }
+        prior
+            + self
+                .problem
+                .data_gain(&self.occupied, &self.current, flip, &self.ks, &mut self.new)
+    }
+
+    /// Flips `flip`, whose [`Search::gain`] was the last computed, and
+    /// records what changed in `undo`.
+    fn take(&mut self, flip: &[usize], undo: &mut Undo) {
         for &c in flip {
             self.occupied[c] = !self.occupied[c];
         }
+        undo.cells.extend_from_slice(flip);
         for (&k, &l) in self.ks.iter().zip(&self.new) {
+            undo.measurements.push((k, self.current[k as usize]));
             self.current[k as usize] = l;
         }
-        true
+    }
+
+    /// Takes back everything `undo` records.
+    fn restore(&mut self, undo: &Undo) {
+        for &c in &undo.cells {
+            self.occupied[c] = !self.occupied[c];
+        }
+        for &(k, l) in undo.measurements.iter().rev() {
+            self.current[k as usize] = l;
+        }
+    }
+
+    /// Whether cell `c` differs from one of its 8 neighbours (on a wall's edge).
+    fn on_edge(&self, c: usize) -> bool {
+        let spec = self.problem.spec;
+        let (col, row) = spec.col_row(c);
+        (-1..=1).any(|dr| {
+            (-1..=1).any(|dc| {
+                spec.offset(col, row, dc, dr)
+                    .is_some_and(|n| self.occupied[n] != self.occupied[c])
+            })
+        })
+    }
+
+    /// Whether the map along any ray of a measurement of `cells` changed
+    /// in this pass or the last; if not, a move of them that the last
+    /// pass rejected would be rejected again.
+    fn changed_since_tried(&self, cells: &[usize]) -> bool {
+        let since = self.pass.saturating_sub(1);
+        cells.iter().any(|&c| {
+            self.problem
+                .index
+                .of(c)
+                .iter()
+                .any(|&k| self.changed[k as usize] >= since)
+        })
+    }
+
+    /// Flips the cells `flip` together if that raises the objective by
+    /// more than [`MIN_GAIN`]. Failing that, if it lowers the objective
+    /// by less than [`REPAIR_BUDGET`], flips them tentatively, then each
+    /// wall-edge cell of `around` alone that raises the objective, and
+    /// keeps the whole if it raised the objective by more than
+    /// [`MIN_GAIN`] (a wall piece misplaced beside a stray cell: no move
+    /// of one part alone helps). Returns whether the map changed.
+    fn try_move(&mut self, flip: &[usize], around: &[usize]) -> bool {
+        let mut undo = std::mem::take(&mut self.undo);
+        undo.cells.clear();
+        undo.measurements.clear();
+        let first = self.gain(flip);
+        let mut total = first;
+        if first > MIN_GAIN || (first > -REPAIR_BUDGET && !around.is_empty()) {
+            self.take(flip, &mut undo);
+            if first <= MIN_GAIN {
+                for &c in around {
+                    if !self.on_edge(c) {
+                        continue;
+                    }
+                    let g = self.gain(&[c]);
+                    if g > MIN_GAIN {
+                        self.take(&[c], &mut undo);
+                        total += g;
+                    }
+                }
+            }
+        }
+        let kept = total > MIN_GAIN;
+        if kept {
+            for &(k, _) in &undo.measurements {
+                self.changed[k as usize] = self.pass;
+            }
+        } else {
+            self.restore(&undo);
+        }
+        self.undo = undo;
+        kept
+    }
+
+    /// [`Search::try_move`] with the reached cells near `cells` as its
+    /// repair; unless `full`, only if some measurement of theirs changed
+    /// since the last pass tried it.
+    fn attempt(&mut self, cells: &[usize], full: bool) -> bool {
+        let mut around = std::mem::take(&mut self.around);
+        around.clear();
+        let spec = self.problem.spec;
+        for &c in cells {
+            let (col, row) = spec.col_row(c);
+            for dr in -REPAIR_RADIUS..=REPAIR_RADIUS {
+                for dc in -REPAIR_RADIUS..=REPAIR_RADIUS {
+                    if let Some(n) = spec.offset(col, row, dc, dr) {
+                        if !self.problem.index.of(n).is_empty() && !cells.contains(&n) {
+                            around.push(n);
+                        }
+                    }
+                }
+            }
+        }
+        around.sort_unstable();
+        around.dedup();
+        let moved =
+            (full || self.changed_since_tried(cells) || self.changed_since_tried(&around)) && self.try_move(cells, &around);
+        self.around = around;
+        moved
+    }
+
+    /// One pass: every reached cell flipped alone (in index order on odd
+    /// passes, the reverse on even ones), then every pair of 4-neighbours
+    /// moved or flipped together, then every straight run of occupied
+    /// cells moved a cell across itself. Returns the moves taken.
+    fn sweep(&mut self, reached: &[usize], full: bool) -> usize {
+        let problem = self.problem;
+        let spec = problem.spec;
+        let mut moved = 0;
+        // Every reached cell flipped alone, …
+        let order: Box<dyn Iterator<Item = &usize>> = if self.pass % 2 == 1 {
+            Box::new(reached.iter())
+        } else {
+            Box::new(reached.iter().rev())
+        };
+        for &c in order {
+            moved += usize::from(self.attempt(&[c], full));
+        }
+        // … then every pair of 4-neighbours: moved (one occupied, one free:
+        // a wall placed a cell off), or flipped together (a wall piece
+        // that one cell alone does not explain). Both are local maxima
+        // of single flips.
+        for &c in reached {
+            let (col, row) = spec.col_row(c);
+            for (dc, dr) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
+                let Some(n) = spec.offset(col, row, dc, dr) else {
+                    continue;
+                };
+                let same = self.occupied[n] == self.occupied[c];
+                // A pair flipped together is tried once, from its lower cell.
+                if problem.index.of(n).is_empty() || (same && n < c) {
+                    continue;
+                }
+                moved += usize::from(self.attempt(&[c, n], full));
+            }
+        }
+        // … then every straight run of occupied cells (a wall piece) moved
+        // a cell across itself: a whole piece placed a cell off is a local
+        // maximum of moves of one cell.
+        let mut piece = Vec::new();
+        for &c in reached {
+            for (d, p) in [
+                ((1, 0), (0, 1)),
+                ((-1, 0), (0, 1)),
+                ((0, 1), (1, 0)),
+                ((0, -1), (1, 0)),
+            ] {
+                if run_across(spec, self, &problem.index, c, d, p, &mut piece) {
+                    moved += usize::from(self.attempt(&piece, full));
+                }
+            }
+        }
+        moved
     }
 
     /// The objective log p(z | m) + log p(m) (up to the constant N·ln(1 − π)).
@@ -333,6 +517,12 @@ impl Search<'_> {
         data + on * self.prior_odds
     }
 }
+
+/// How far a tentative move may lower the objective before its repair
+/// (nats).
+const REPAIR_BUDGET: f64 = 20.0;
+/// How far (cells, in either axis) from a tentative move its repair looks.
+const REPAIR_RADIUS: isize = 1;
 
 /// Longest run of a wall piece moved at once, cells.
 const MAX_PIECE: usize = 8;
@@ -529,8 +719,12 @@ pub fn forward_map(
         occupied,
         current,
         prior_odds,
+        changed: vec![0; readings.len() * N_SENSORS],
+        pass: 0,
         ks: Vec::new(),
         new: Vec::new(),
+        undo: Undo::default(),
+        around: Vec::new(),
     };
     let reached: Vec<usize> = (0..spec.len())
         .filter(|&c| !problem.index.of(c).is_empty())
@@ -538,59 +732,23 @@ pub fn forward_map(
     let mut log_likelihood = vec![search.objective()];
     visit(0, log_likelihood[0]);
     let mut moves = Vec::new();
+    // Pass 1 tries every move; later passes only the moves near a change,
+    // until one takes none: then a full pass checks the local maximum.
+    let mut full = true;
+    let mut converged = false;
     for pass in 1..=config.passes {
-        let mut moved = 0;
-        // Every reached cell flipped alone (in index order, then back), …
-        let order: Box<dyn Iterator<Item = &usize>> = if pass % 2 == 1 {
-            Box::new(reached.iter())
-        } else {
-            Box::new(reached.iter().rev())
-        };
-        for &c in order {
-            moved += usize::from(search.try_move(&[c]));
-        }
-        // … then every pair of 4-neighbours: moved (one occupied, one free:
-        // a wall placed a cell off), or flipped together (a wall piece
-        // that one cell alone does not explain). Both are local maxima
-        // of single flips.
-        for &c in &reached {
-            let (col, row) = spec.col_row(c);
-            for (dc, dr) in [(1, 0), (-1, 0), (0, 1), (0, -1)] {
-                let Some(n) = spec.offset(col, row, dc, dr) else {
-                    continue;
-                };
-                let same = search.occupied[n] == search.occupied[c];
-                // A pair flipped together is tried once, from its lower cell.
-                if problem.index.of(n).is_empty() || (same && n < c) {
-                    continue;
-                }
-                moved += usize::from(search.try_move(&[c, n]));
-            }
-        }
-        // … then every straight run of occupied cells (a wall piece) moved
-        // a cell across itself: a whole piece placed a cell off is a local
-        // maximum of moves of one cell.
-        let mut piece = Vec::new();
-        for &c in &reached {
-            for (d, p) in [
-                ((1, 0), (0, 1)),
-                ((-1, 0), (0, 1)),
-                ((0, 1), (1, 0)),
-                ((0, -1), (1, 0)),
-            ] {
-                if run_across(spec, &search, &problem.index, c, d, p, &mut piece) {
-                    moved += usize::from(search.try_move(&piece));
-                }
-            }
-        }
+        search.pass = pass as u32;
+        let moved = search.sweep(&reached, full);
         moves.push(moved);
         log_likelihood.push(search.objective());
         visit(pass, log_likelihood[pass]);
-        if moved == 0 {
+        if moved == 0 && full {
+            converged = true;
             break;
         }
+        full = moved == 0;
     }
-    let converged = moves.last() == Some(&0);
+
     // The conditional posterior of every reached cell at the final map.
     let (occupied, current) = (&search.occupied, &search.current);
     let posterior: Vec<(usize, f64)> = reached
@@ -600,7 +758,7 @@ pub fn forward_map(
             |(ks, new), &c| {
                 problem.measurements_of(&[c], ks);
                 // gain = log p(z | m with c flipped) − log p(z | m)
-                let gain = problem.gain(occupied, current, &[c], ks, new);
+                let gain = problem.data_gain(occupied, current, &[c], ks, new);
                 let odds = if occupied[c] { -gain } else { gain } + prior_odds;
                 let odds = odds.clamp(-MAX_LOG_ODDS, MAX_LOG_ODDS);
                 (c, 1.0 / (1.0 + (-odds).exp()))
@@ -698,13 +856,13 @@ mod tests {
             .filter(|&c| truth[c])
             .filter(|&c| {
                 problem.measurements_of(&[c], &mut ks);
-                -problem.gain(truth, &at_truth, &[c], &ks, &mut new) > 5.0 - odds
+                -problem.data_gain(truth, &at_truth, &[c], &ks, &mut new) > 5.0 - odds
             })
             .collect()
     }
 
     #[test]
-    fn keeps_every_constrained_wall_cell_and_the_objective_never_falls() {
+    fn recovers_every_constrained_wall_cell_and_the_objective_never_falls() {
         let (arena, truth) = room();
         let sensors = IrSensors::default();
         let rs = readings(&arena, &sensors);
@@ -730,47 +888,72 @@ mod tests {
                     .any(|&(dc, dr)| spec.offset(c, r, dc, dr).is_some_and(|j| truth[j]))
             })
             .collect();
+        let empty = vec![false; spec.len()];
         for prior in [0.5, 0.2] {
             let walls = constrained(&problem, &truth, prior);
             assert!(walls.len() > 30, "{}", walls.len());
-            // Noise-free readings at the true pose: under a flat prior the
-            // truth renders every reading to within rounding, so a search
-            // from it keeps every constrained wall (a prior of 0.2 may
-            // trade a wall cell for the prior).
+            let lost = |f: &ForwardMap| -> Vec<usize> {
+                walls
+                    .iter()
+                    .copied()
+                    .filter(|&c| f.map.data[c] <= 0.5)
+                    .collect()
+            };
+            // Noise-free readings at the true pose: the truth renders every
+            // reading to within rounding, and a search from it ends where
+            // it started, or next to it.
             let mut seen = Vec::new();
-            let f = forward_map(spec, &sensors, &rs, &truth, prior, &config, |pass, ll| {
+            let at_truth = forward_map(spec, &sensors, &rs, &truth, prior, &config, |pass, ll| {
                 seen.push((pass, ll))
             })
             .unwrap();
-            assert_eq!(seen.len(), f.log_likelihood.len());
-            let lost: Vec<_> = walls.iter().filter(|&&c| f.map.data[c] <= 0.5).collect();
+            assert_eq!(seen.len(), at_truth.log_likelihood.len());
+            let best = *at_truth.log_likelihood.last().unwrap();
+            let lost_at_truth = lost(&at_truth);
             if prior == 0.5 {
-                assert!(lost.is_empty(), "lost {lost:?} of {}", walls.len());
+                assert!(lost_at_truth.is_empty(), "lost {lost_at_truth:?}");
             }
-            assert!(
-                lost.len() * 10 <= walls.len(),
-                "prior {prior}: lost {lost:?}"
-            );
-            // From the thick walls the objective rises pass by pass and
-            // most of the thickening goes.
-            let g = forward_map(spec, &sensors, &rs, &thick, prior, &config, |_, _| {}).unwrap();
-            for w in g.log_likelihood.windows(2) {
-                assert!(w[1] >= w[0], "objective fell: {:?}", g.log_likelihood);
-            }
-            assert!(g.moves[0] > 0 && g.log_likelihood.last() > g.log_likelihood.first());
-            let extra = |occupied: &dyn Fn(usize) -> bool| {
-                (0..spec.len())
-                    .filter(|&c| !truth[c] && g.reach.data[c] > 0 && occupied(c))
-                    .count()
+            // From walls drawn a cell too thick (the inverse map's error)
+            // the search recovers every constrained wall cell the search
+            // from the truth keeps, and ends at least as high as it, to
+            // within a nat; from an empty map (prior 1/2 only: the slowest
+            // start) it ends within 2 nats of it. Every search's objective
+            // rises pass by pass to a local maximum.
+            let starts: &[(&str, &[bool], f64)] = if prior == 0.5 {
+                &[("thick", &thick, 1.0), ("empty", &empty, 2.0)]
+            } else {
+                &[("thick", &thick, 1.0)]
             };
-            let (before, after) = (extra(&|c| thick[c]), extra(&|c| g.map.data[c] > 0.5));
-            assert!(
-                4 * after < before,
-                "prior {prior}: {before} → {after} cells too many"
-            );
-            // Cells no ray reaches hold the prior and are unobserved.
-            let far = (0..spec.len()).find(|&c| g.reach.data[c] == 0).unwrap();
-            assert_eq!(g.map.data[far], prior);
+            for &(name, start, slack) in starts {
+                let f = forward_map(spec, &sensors, &rs, start, prior, &config, |_, _| {}).unwrap();
+                let ll = &f.log_likelihood;
+                for w in ll.windows(2) {
+                    assert!(
+                        w[1] >= w[0],
+                        "{name}, prior {prior}: objective fell: {ll:?}"
+                    );
+                }
+                assert!(f.converged, "{name}, prior {prior}: {:?}", f.moves);
+                let end = *ll.last().unwrap();
+                assert!(
+                    end >= best - slack,
+                    "{name}, prior {prior}: {end} against {best}"
+                );
+                if name == "thick" {
+                    let missed: Vec<_> = lost(&f)
+                        .into_iter()
+                        .filter(|c| !lost_at_truth.contains(c))
+                        .collect();
+                    assert!(
+                        missed.is_empty(),
+                        "prior {prior}: missed {missed:?} of {}",
+                        walls.len()
+                    );
+                }
+                // Cells no ray reaches hold the prior and are unobserved.
+                let far = (0..spec.len()).find(|&c| f.reach.data[c] == 0).unwrap();
+                assert_eq!(f.map.data[far], prior);
+            }
         }
     }
 
