@@ -450,8 +450,8 @@ impl Search<'_> {
         }
         around.sort_unstable();
         around.dedup();
-        let moved =
-            (full || self.changed_since_tried(cells) || self.changed_since_tried(&around)) && self.try_move(cells, &around);
+        let moved = (full || self.changed_since_tried(cells) || self.changed_since_tried(&around))
+            && self.try_move(cells, &around);
         self.around = around;
         moved
     }
