@@ -147,8 +147,9 @@ fn benches(c: &mut Criterion) {
     });
     // The forward map of a default run's 8000 readings (true pose), one
     // pass: the index, the start's log-likelihoods, one pass of every move,
-    // the posterior (a search to convergence takes 3–6 passes, `map`'s
-    // `forward.moves`).
+    // with their repairs, the posterior (a search to convergence takes
+    // about 5 passes, `map`'s `forward.moves`; after the first, each
+    // retries only the moves near a change).
     let truth = MapConfig {
         pose: PoseSource::Truth,
         ..MapConfig::default()
