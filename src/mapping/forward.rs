@@ -518,8 +518,8 @@ impl Search<'_> {
     }
 }
 
-/// How far a tentative move may lower the objective before its repair
-/// (nats).
+/// The most a move may lower the objective and still be tried with a
+/// repair (nats).
 const REPAIR_BUDGET: f64 = 20.0;
 /// How far (cells, in either axis) from a tentative move its repair looks.
 const REPAIR_RADIUS: isize = 1;
