@@ -167,7 +167,7 @@ fn benches(c: &mut Criterion) {
         |_, _, _| {},
     )
     .unwrap();
-    let occupied: Vec<bool> = survey.map(0).data.iter().map(|&p| p > 0.5).collect();
+    let occupied = forward::start_map(&survey.map(0).data);
     {
         let config = ForwardConfig {
             passes: 1,

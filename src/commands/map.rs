@@ -263,7 +263,7 @@ pub fn run(a: &MapArgs) -> Result<()> {
             let bar = super::Bar::new();
             bar.start(config.forward.passes as u64, "forward passes");
             let t1 = std::time::Instant::now();
-            let start: Vec<bool> = survey.map(0).data.iter().map(|&p| p > 0.5).collect();
+            let start = forward::start_map(&survey.map(0).data);
             let f = forward::forward_map(
                 spec,
                 &sensors,

@@ -626,12 +626,7 @@ impl Fused<'_> {
             .layout
             .start
             .expect("a forward scheme has a start layer");
-        let start: Vec<bool> = self
-            .fusion
-            .probabilities(start)
-            .iter()
-            .map(|&p| p > 0.5)
-            .collect();
+        let start = crate::mapping::forward::start_map(&self.fusion.probabilities(start));
         let f = forward_map(
             plan.spec,
             &plan.sensors,

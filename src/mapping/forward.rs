@@ -67,6 +67,12 @@ pub fn start_scheme(base_rate: Option<f64>) -> (Rule, Prior) {
     (Rule::Bayes { prior: 0.5 }, prior)
 }
 
+/// The binary map the search starts from: the cells of the start scheme's
+/// map ([`start_scheme`]) above 1/2.
+pub fn start_map(probabilities: &[f64]) -> Vec<bool> {
+    probabilities.iter().map(|&p| p > 0.5).collect()
+}
+
 /// The forward mapper's settings.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -365,14 +371,7 @@ impl Search<'_> {
 
     /// Whether cell `c` differs from one of its 8 neighbours (on a wall's edge).
     fn on_edge(&self, c: usize) -> bool {
-        let spec = self.problem.spec;
-        let (col, row) = spec.col_row(c);
-        (-1..=1).any(|dr| {
-            (-1..=1).any(|dc| {
-                spec.offset(col, row, dc, dr)
-                    .is_some_and(|n| self.occupied[n] != self.occupied[c])
-            })
-        })
+        square(self.problem.spec, c, 1).any(|n| self.occupied[n] != self.occupied[c])
     }
 
     /// Whether the map along any ray of a measurement of `cells` changed
@@ -435,18 +434,12 @@ impl Search<'_> {
     fn attempt(&mut self, cells: &[usize], full: bool) -> bool {
         let mut around = std::mem::take(&mut self.around);
         around.clear();
-        let spec = self.problem.spec;
+        let index = &self.problem.index;
         for &c in cells {
-            let (col, row) = spec.col_row(c);
-            for dr in -REPAIR_RADIUS..=REPAIR_RADIUS {
-                for dc in -REPAIR_RADIUS..=REPAIR_RADIUS {
-                    if let Some(n) = spec.offset(col, row, dc, dr) {
-                        if !self.problem.index.of(n).is_empty() && !cells.contains(&n) {
-                            around.push(n);
-                        }
-                    }
-                }
-            }
+            around.extend(
+                square(self.problem.spec, c, REPAIR_RADIUS)
+                    .filter(|&n| !index.of(n).is_empty() && !cells.contains(&n)),
+            );
         }
         around.sort_unstable();
         around.dedup();
@@ -516,6 +509,14 @@ impl Search<'_> {
         let on = self.occupied.iter().filter(|&&o| o).count() as f64;
         data + on * self.prior_odds
     }
+}
+
+/// The cells of `spec` within `radius` cells of cell `c` in either axis,
+/// `c` among them.
+fn square(spec: GridSpec, c: usize, radius: isize) -> impl Iterator<Item = usize> {
+    let (col, row) = spec.col_row(c);
+    (-radius..=radius)
+        .flat_map(move |dr| (-radius..=radius).filter_map(move |dc| spec.offset(col, row, dc, dr)))
 }
 
 /// The most a move may lower the objective and still be tried with a
